@@ -220,3 +220,15 @@ def forward_kinematics(
         f"forward kinematics did not converge: residual {residual:.3g} m after "
         f"{max_iterations} iterations"
     )
+
+
+def bryant_angles(R) -> np.ndarray:
+    """Inverse of :func:`bryant_rotation`: (alpha, beta, gamma) from R (3, 3).
+
+    Valid for |beta| < 90 deg (the Bryant singularity, note §2.3).
+    """
+    R = np.asarray(R, dtype=float)
+    beta = np.arcsin(np.clip(R[0, 2], -1.0, 1.0))
+    alpha = np.arctan2(-R[1, 2], R[2, 2])
+    gamma = np.arctan2(-R[0, 1], R[0, 0])
+    return np.array([alpha, beta, gamma])

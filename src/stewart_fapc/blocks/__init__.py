@@ -1,0 +1,1 @@
+"""Drake LeafSystems: thin wrappers with named ports over stewart_fapc.laws."""
