@@ -205,6 +205,72 @@ class ControlParams:
 
 
 # --------------------------------------------------------------------------
+# Reference trajectories and sensors (the closed loop)
+# --------------------------------------------------------------------------
+
+POSE_DOFS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+
+
+@dataclass
+class SineTerm:
+    """One sine of a motion cue: amplitude * sin(2 pi frequency t + phase)."""
+
+    dof: str = "heave"  # one of POSE_DOFS
+    amplitude: float = 0.0  # m (surge, sway, heave) or rad (roll, pitch, yaw)
+    frequency: float = 0.5  # Hz
+    phase: float = 0.0  # rad
+
+
+def _default_cue_terms() -> list:
+    deg = math.pi / 180.0
+    return [
+        SineTerm("surge", 0.040, 0.30, 0.0),
+        SineTerm("sway", 0.040, 0.40, 0.5),
+        SineTerm("heave", 0.040, 0.50, 0.0),
+        SineTerm("heave", 0.010, 1.00, 1.0),
+        SineTerm("roll", 3.0 * deg, 0.60, 0.3),
+        SineTerm("pitch", 3.0 * deg, 0.45, 0.8),
+        SineTerm("yaw", 2.0 * deg, 0.25, 0.0),
+    ]
+
+
+@dataclass
+class MotionCueReference:
+    """Driving-simulator motion cue: a sum of sines per pose DOF about home.
+
+    The sum is multiplied by a C2 ramp (quintic smoothstep over ``ramp_time``)
+    so that the platform starts from rest at home.
+    """
+
+    terms: list[SineTerm] = field(default_factory=_default_cue_terms)
+    ramp_time: float = 1.0  # s
+
+
+@dataclass
+class CsvPoseReference:
+    """Pose time series from a CSV file with columns time (s), surge, sway,
+    heave (m, displacement from home), roll, pitch, yaw (rad); interpolated by
+    a C2 cubic spline (rates from its derivatives)."""
+
+    path: str = ""
+    # Seconds; the file's first sample must be at rest at home for a smooth start.
+
+
+@dataclass
+class SensorConfig:
+    """Sensor and converter model applied to the 10 ms samples."""
+
+    # LVDT stroke noise, standard deviation, m (0: ideal).
+    stroke_noise: float = 0.0
+    # LVDT/ADC quantisation step of the stroke, m (0: none).
+    stroke_resolution: float = 0.0
+    # DAC quantisation step of the valve command, V (0: none).
+    dac_resolution: float = 0.0
+    # Seed of the noise generator (noise is a function of the tick index).
+    seed: int = 0
+
+
+# --------------------------------------------------------------------------
 # Scenario
 # --------------------------------------------------------------------------
 
@@ -223,6 +289,10 @@ class Scenario:
     # Controller preset name ("default", "paper") or a path to a preset YAML.
     preset: str = "default"
     control: ControlParams = field(default_factory=ControlParams)
+    # Reference: a !MotionCueReference (default) or a !CsvPoseReference.
+    reference: MotionCueReference | CsvPoseReference = field(default_factory=MotionCueReference)
+    sensors: SensorConfig = field(default_factory=SensorConfig)
+    duration: float = 10.0  # simulated time, s
 
 
 # --------------------------------------------------------------------------
@@ -287,6 +357,10 @@ def load_scenario(path: str | os.PathLike | None = None) -> Scenario:
     first = _load(Scenario, path, defaults=Scenario(), what="scenario")
     base = Scenario(preset=first.preset, control=load_preset(first.preset))
     scenario = _load(Scenario, path, defaults=base, what="scenario")
+    reference = scenario.reference
+    if isinstance(reference, CsvPoseReference) and reference.path:
+        # A relative CSV path is relative to the scenario file.
+        reference.path = str((path.parent / reference.path).resolve())
     validate_scenario(scenario)
     return scenario
 
@@ -445,6 +519,40 @@ def validate_scenario(s: Scenario) -> None:
     _choice(s.controller, CONTROLLERS, "controller")
     _choice(s.compensator, COMPENSATORS, "compensator")
     validate_control(s.control)
+    validate_reference(s.reference)
+    validate_sensors(s.sensors)
+    duration = _positive(s.duration, "duration")
+    steps = s.control.period / s.plant.time_step
+    if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
+        raise ConfigError(
+            f"plant.time_step: the control period {s.control.period} s must be a whole multiple "
+            f"of the plant step {s.plant.time_step} s"
+        )
+    if duration < s.control.period:
+        raise ConfigError(f"duration: {duration} s is shorter than one control period")
+
+
+def validate_reference(r, prefix: str = "reference") -> None:
+    if isinstance(r, MotionCueReference):
+        _positive(r.ramp_time, f"{prefix}.ramp_time", allow_zero=True)
+        for i, term in enumerate(r.terms):
+            where = f"{prefix}.terms[{i}]"
+            _choice(term.dof, POSE_DOFS, f"{where}.dof")
+            _finite(term.amplitude, f"{where}.amplitude")
+            _positive(term.frequency, f"{where}.frequency")
+            _finite(term.phase, f"{where}.phase")
+    elif isinstance(r, CsvPoseReference):
+        if not r.path:
+            raise ConfigError(f"{prefix}.path: a CSV pose reference needs a file path")
+    else:
+        raise ConfigError(f"{prefix}: unknown reference type {type(r).__name__}")
+
+
+def validate_sensors(s: SensorConfig, prefix: str = "sensors") -> None:
+    for name in ("stroke_noise", "stroke_resolution", "dac_resolution"):
+        _positive(getattr(s, name), f"{prefix}.{name}", allow_zero=True)
+    if int(s.seed) != s.seed or s.seed < 0:
+        raise ConfigError(f"{prefix}.seed: must be a non-negative integer, got {s.seed}")
 
 
 def replace(obj, **changes):
