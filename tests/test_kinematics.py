@@ -144,3 +144,20 @@ def test_nan_pose_is_rejected(geometry):
         kin.inverse_kinematics(q, geometry)
     with pytest.raises(kin.KinematicsError, match=r"shape \(6,\)"):
         kin.inverse_kinematics(np.zeros(5), geometry)
+
+
+def test_leg_motion_is_consistent_with_jacobian_and_differences(geometry):
+    rng = np.random.default_rng(7)
+    for q in random_poses(geometry, 10, seed=7):
+        qd, qdd = rng.uniform(-0.5, 0.5, 6), rng.uniform(-2, 2, 6)
+        L, Ld, Ldd = kin.leg_motion(q, qd, qdd, geometry)
+        np.testing.assert_allclose(L, kin.inverse_kinematics(q, geometry), atol=1e-15)
+        np.testing.assert_allclose(Ld, kin.jacobian(q, geometry) @ qd, atol=1e-13)
+        np.testing.assert_allclose(
+            Ldd, kin.jacobian(q, geometry) @ qdd + kin.jacobian_rate(q, qd, geometry) @ qd, atol=1e-7)
+        # Along the parabola q(t) = q + qd t + qdd t^2 / 2, central differences of IK.
+        h = 1e-4
+        path = lambda t: q + qd * t + 0.5 * qdd * t**2  # noqa: E731
+        numeric = (kin.inverse_kinematics(path(h), geometry) - 2 * L
+                   + kin.inverse_kinematics(path(-h), geometry)) / h**2
+        np.testing.assert_allclose(Ldd, numeric, atol=1e-5)

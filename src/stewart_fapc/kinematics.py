@@ -232,3 +232,48 @@ def bryant_angles(R) -> np.ndarray:
     alpha = np.arctan2(-R[1, 2], R[2, 2])
     gamma = np.arctan2(-R[0, 1], R[0, 0])
     return np.array([alpha, beta, gamma])
+
+
+def angular_velocity_map_rate(alpha, beta, alpha_dot, beta_dot) -> np.ndarray:
+    """dT/dt for :func:`angular_velocity_map` (analytic)."""
+    a, b, ad, bd = np.broadcast_arrays(*(np.asarray(v, float) for v in (alpha, beta, alpha_dot, beta_dot)))
+    ca, sa, cb, sb = np.cos(a), np.sin(a), np.cos(b), np.sin(b)
+    Td = np.zeros(a.shape + (3, 3))
+    Td[..., 0, 2] = cb * bd
+    Td[..., 1, 1] = -sa * ad
+    Td[..., 1, 2] = -ca * cb * ad + sa * sb * bd
+    Td[..., 2, 1] = ca * ad
+    Td[..., 2, 2] = -sa * cb * ad - ca * sb * bd
+    return Td
+
+
+def leg_motion(pose, pose_velocity, pose_acceleration, geometry: GeometryLike):
+    """Leg lengths, rates and accelerations (L, Ldot, Lddot), analytic.
+
+    With l = d + R p - b, n = l / L:  Ldot = n . ldot and
+    Lddot = n . lddot + (|ldot|^2 - Ldot^2) / L, where ldot = ddot + w x Rp,
+    lddot = dddot + wdot x Rp + w x (w x Rp), w = T qdot_rot,
+    wdot = T qddot_rot + Tdot qdot_rot (note §2.3). Shapes (N, 6) or (6,).
+    """
+    q, single = _as_batch(pose)
+    qd, _ = _as_batch(pose_velocity)
+    qdd, _ = _as_batch(pose_acceleration)
+    b, p = _joints(geometry)
+    R = bryant_rotation(q[:, 3], q[:, 4], q[:, 5])
+    Rp = np.einsum("nij,kj->nki", R, p)  # (N, 6, 3)
+    l = q[:, None, :3] + Rp - b[None]
+    L = np.linalg.norm(l, axis=-1)
+    n = l / L[..., None]
+    T = angular_velocity_map(q[:, 3], q[:, 4])
+    Td = angular_velocity_map_rate(q[:, 3], q[:, 4], qd[:, 3], qd[:, 4])
+    w = np.einsum("nij,nj->ni", T, qd[:, 3:])
+    wd = np.einsum("nij,nj->ni", T, qdd[:, 3:]) + np.einsum("nij,nj->ni", Td, qd[:, 3:])
+    wb = np.broadcast_to(w[:, None, :], Rp.shape)
+    wdb = np.broadcast_to(wd[:, None, :], Rp.shape)
+    ld = qd[:, None, :3] + np.cross(wb, Rp)
+    ldd = qdd[:, None, :3] + np.cross(wdb, Rp) + np.cross(wb, np.cross(wb, Rp))
+    Ld = np.sum(n * ld, axis=-1)
+    Ldd = np.sum(n * ldd, axis=-1) + (np.sum(ld * ld, axis=-1) - Ld**2) / L
+    if single:
+        return L[0], Ld[0], Ldd[0]
+    return L, Ld, Ldd
