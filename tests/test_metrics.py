@@ -13,7 +13,7 @@ def test_metrics_by_hand():
     t = np.arange(0, 3.0, 0.01)  # 300 samples, 2.99 s
     e = np.zeros((len(t), 6))
     e[:, 0] = np.where(t < 0.5, 4e-3, 0.2e-3)  # converges at 0.5 s
-    e[:, 1] = 2e-3 * np.sin(2 * np.pi * t)  # never below 1 mm for good
+    e[:, 1] = 2e-3 * np.cos(2 * np.pi * t)  # still above 1 mm at the end: never converged
     u = np.zeros((len(t), 6))
     u[:, 2] = 100.0 * (-1.0) ** np.arange(len(t))  # a relay: |du| = 200 N each step
     psi = np.ones((len(t), 6)) * 50.0
