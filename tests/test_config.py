@@ -87,3 +87,11 @@ def test_missing_file_is_a_clear_error(tmp_path):
 
 def test_sdf_is_found_through_the_package():
     assert config.sdf_path().is_file()
+
+
+def test_shipped_scenarios_by_name():
+    experiment = config.load_scenario("experiment-like")
+    assert experiment.sensors.stroke_noise > 0 and experiment.sensors.dac_resolution > 0
+    assert config.load_scenario("simulation") == config.load_scenario()
+    with pytest.raises(config.ConfigError, match="shipped scenario"):
+        config.load_scenario("no-such-scenario")

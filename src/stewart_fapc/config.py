@@ -314,6 +314,25 @@ def default_scenario_path() -> Path:
     return data_path("scenarios", "default.yaml")
 
 
+SCENARIO_ALIASES = {"simulation": "default"}
+
+
+def scenario_path(name_or_path) -> Path:
+    """A YAML path, or the name of a shipped scenario: ``default`` (alias
+    ``simulation``: ideal sensors, as the paper's §4 simulations) or
+    ``experiment-like`` (sensor noise and quantisation, DAC, friction)."""
+    candidate = Path(name_or_path)
+    if candidate.suffix in (".yaml", ".yml") or candidate.exists():
+        return candidate
+    name = SCENARIO_ALIASES.get(str(name_or_path), str(name_or_path))
+    path = data_path("scenarios", f"{name}.yaml")
+    if not path.is_file():
+        known = sorted(p.stem for p in data_path("scenarios").glob("*.yaml")) + list(SCENARIO_ALIASES)
+        raise ConfigError(f"scenario: no file {str(name_or_path)!r} and no shipped scenario of that "
+                          f"name; shipped: {sorted(known)}")
+    return path
+
+
 def preset_path(name: str) -> Path:
     """Resolve a preset name (``default``, ``paper``) or a path to a YAML file."""
     candidate = Path(name)
@@ -350,10 +369,12 @@ def load_preset(name: str = "default") -> ControlParams:
 def load_scenario(path: str | os.PathLike | None = None) -> Scenario:
     """Load and validate a scenario; the repository default when ``path`` is None.
 
+    ``path`` may also name a shipped scenario (see :func:`scenario_path`).
+
     The preset the scenario names supplies ``control``; ``control:`` entries in
     the file override single values of it.
     """
-    path = default_scenario_path() if path is None else Path(path)
+    path = default_scenario_path() if path is None else scenario_path(path)
     first = _load(Scenario, path, defaults=Scenario(), what="scenario")
     base = Scenario(preset=first.preset, control=load_preset(first.preset))
     scenario = _load(Scenario, path, defaults=base, what="scenario")
