@@ -91,17 +91,19 @@ class Inertia:
     # Cylinder barrel (on the universal joint) of each leg, kg.
     cylinder_mass: float = 30.0
     # Piston and rod (on the prismatic joint) of each leg: M_A of Eq. 5, kg.
-    rod_mass: float = 60.0
+    # 65.8 puts the common-mode (heave) equivalent mass per leg at 205.9 kg
+    # (Table 1): hydraulics.equivalent_actuator_model(s, "common").
+    rod_mass: float = 65.8
 
 
 @dataclass
 class Actuator:
     """Hydraulic actuator, paper Eq. 5: M_A xdd + C_A xd + U_P = K_sv U_A."""
 
-    # Spool constant K_sv: force per valve volt, N/V.
-    spool_constant: float = 2000.0
-    # Viscous damping C_A, N s/m.
-    viscous_damping: float = 2000.0
+    # Spool constant K_sv: force per valve volt, N/V (30 kN at the 10 V limit).
+    spool_constant: float = 3000.0
+    # Viscous damping C_A, N s/m: 2 zeta omega_n M_n of Table 1 (0.74, 8 rad/s, 205.96 kg).
+    viscous_damping: float = 2438.6
     # Valve command limit |U_A| <= valve_limit, V.
     valve_limit: float = 10.0
     # Coulomb friction force magnitude (0 disables), N.

@@ -1,0 +1,177 @@
+"""Hydraulic actuator of the paper's Eq. 5 and the per-leg model the plant implies.
+
+Eq. 5 per actuator: M_A x'' + C_A x' + U_P = K_sv U_A. In the Drake plant the
+rod/piston mass M_A is the mass of body ``rod_i`` (``Inertia.rod_mass``), so
+the rest of Eq. 5 is the force the actuator applies on its prismatic joint::
+
+    F = K_sv * clip(U_A, -U_max, U_max) - C_A * x' - F_c * tanh(x' / v_f)
+
+:func:`actuator_force` is that law (pure numpy); :class:`HydraulicActuator` is
+the thin LeafSystem around it.
+
+:func:`equivalent_actuator_model` gives the per-actuator mass and damping that
+the plant's parameters imply (note §1.2-1.3, Eq. 6-10), the numbers an
+identification of each actuator in a proportional loop should approach.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from stewart_fapc import kinematics, model
+from stewart_fapc.config import Actuator, Scenario, validate_actuator, validate_scenario
+
+NUM_LEGS = kinematics.NUM_LEGS
+EXCITATIONS = ("single", "common")
+
+
+def actuator_force(valve_command, stroke_rate, params: Actuator) -> np.ndarray:
+    """Prismatic force of Eq. 5 without the rod inertia, N.
+
+    valve_command : (6,) U_A, V (saturated at +-``params.valve_limit``).
+    stroke_rate : (6,) x', m/s.
+    Returns K_sv sat(U_A) - C_A x' - F_c tanh(x'/v_f), (6,). The Coulomb term
+    (``coulomb_friction`` F_c, smoothed over ``friction_velocity`` v_f) always
+    opposes the motion.
+    """
+    u = np.clip(np.asarray(valve_command, dtype=float), -params.valve_limit, params.valve_limit)
+    v = np.asarray(stroke_rate, dtype=float)
+    force = params.spool_constant * u - params.viscous_damping * v
+    if params.coulomb_friction > 0.0:
+        force = force - params.coulomb_friction * np.tanh(v / params.friction_velocity)
+    return force
+
+
+class HydraulicActuator(LeafSystem):
+    """Six hydraulic actuators, paper Eq. 5 (M_A is the rod mass in the plant).
+
+    Input ``valve_command`` (6, V): valve command U_A, saturated at +-valve_limit.
+    Input ``stroke_rate`` (6, m/s): x', e.g. from ``LegSensor.stroke_rate``.
+    Output ``actuator_force`` (6, N): K_sv sat(U_A) - C_A x' - Coulomb friction;
+    connect to the plant's actuation input.
+
+    A non-finite input raises ``RuntimeError`` naming the port, actuator and time.
+    """
+
+    def __init__(self, params: Actuator):
+        super().__init__()
+        validate_actuator(params)
+        self._params = params
+        self._valve_port = self.DeclareVectorInputPort(name="valve_command", size=NUM_LEGS)
+        self._rate_port = self.DeclareVectorInputPort(name="stroke_rate", size=NUM_LEGS)
+        self.DeclareVectorOutputPort(name="actuator_force", size=NUM_LEGS, calc=self._calc_force)
+
+    @property
+    def params(self) -> Actuator:
+        return self._params
+
+    def _calc_force(self, context, output: BasicVector) -> None:
+        valve = self._valve_port.Eval(context)
+        rate = self._rate_port.Eval(context)
+        for name, value in (("valve_command", valve), ("stroke_rate", rate)):
+            if not np.all(np.isfinite(value)):
+                leg = int(np.argmax(~np.isfinite(value)))
+                raise RuntimeError(f"HydraulicActuator: input {name} of actuator {leg + 1} is "
+                                   f"{value[leg]} at t = {context.get_time():.4f} s")
+        output.SetFromVector(actuator_force(valve, rate, self._params))
+
+
+def _skew(v) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def joint_space_mass_matrix(scenario: Scenario, pose=None) -> np.ndarray:
+    """M_T of Eq. 6 at ``pose`` (default home): the mass matrix in stroke coordinates, kg (6, 6).
+
+    M_T = J^-T (M_P + M_legs) J^-1 + M_A I, with, in Bryant coordinates q:
+
+    * platform: M_P = G^T [[m I, -m [r]x], [m [r]x, I_cm - m [r]x^2]] G, G =
+      blkdiag(I, T(alpha, beta)), r = R p_cm the CoM offset from the {P} origin;
+    * leg swing (barrel + rod turning about the base joint, angular velocity
+      Omega = n x v_tip / L): M_legs = sum_i (I_sw,i / L_i^2) J_tip,i^T (I - n n^T)
+      J_tip,i, with J_tip,i = [I, -[R p_i]x] G the platform-joint-point velocity and
+      I_sw,i the legs' moment of inertia about the base joint
+      (:meth:`stewart_fapc.model.LegMassProperties.swing_inertia`);
+    * rod axial motion: exactly M_A on the diagonal (n_i^T J_tip,i = row i of J).
+
+    Exact for the kinetic energy at the given pose (a universal joint lets the
+    barrel spin about its own axis only at second order, neglected).
+    """
+    g = scenario.geometry
+    pose = kinematics.home_pose(g) if pose is None else np.asarray(pose, dtype=float)
+    kinematics.check_reachable(pose, g)
+    platform = model.platform_mass_properties(scenario)
+    legs = model.leg_mass_properties(scenario)
+    R = kinematics.bryant_rotation(*pose[3:])
+    G = np.eye(6)
+    G[3:, 3:] = kinematics.angular_velocity_map(pose[3], pose[4])
+    r = R @ platform.p_PScm
+    m = platform.mass
+    M_cart = np.zeros((6, 6))
+    M_cart[:3, :3] = m * np.eye(3)
+    M_cart[:3, 3:] = -m * _skew(r)
+    M_cart[3:, :3] = m * _skew(r)
+    M_cart[3:, 3:] = R @ platform.I_Scm @ R.T - m * _skew(r) @ _skew(r)
+    M_q = G.T @ M_cart @ G
+
+    l = kinematics.leg_vectors(pose, g)
+    L = np.linalg.norm(l, axis=1)
+    strokes = L - kinematics.home_lengths(g)
+    p_platform = np.asarray(g.platform_joints, dtype=float)
+    for k in range(NUM_LEGS):
+        n = l[k] / L[k]
+        J_tip = np.hstack([np.eye(3), -_skew(R @ p_platform[k])]) @ G
+        transverse = legs[k].swing_inertia(strokes[k]) / L[k] ** 2
+        M_q += transverse * J_tip.T @ (np.eye(3) - np.outer(n, n)) @ J_tip
+
+    J_inv = np.linalg.inv(kinematics.jacobian(pose, g))
+    rod = np.array([leg.rod_mass for leg in legs])
+    return J_inv.T @ M_q @ J_inv + np.diag(rod)
+
+
+def equivalent_actuator_model(scenario: Scenario, excitation: str = "single") -> tuple[np.ndarray, np.ndarray]:
+    """Per-actuator mass M_eq (kg) and damping C_eq (N s/m) the plant implies at home.
+
+    Calculation (note §1.2-1.3; Eq. 6 with the platform at home, at rest, so
+    C_T's velocity terms vanish and gravity is a constant offset):
+
+    * M_T = :func:`joint_space_mass_matrix` at home (platform, leg swing, rods).
+    * ``excitation="single"`` (default): one actuator moves, the other five are
+      held (e.g. by stiff position loops): M_eq,j = (M_T)_jj =
+      M_A + (J^-T M_P J^-1)_jj + swing share. This is also the low-frequency
+      limit of actuator j's response in a P loop while the others hold, since
+      G_jj(s) = [(M_T s^2 + C s + K)^-1 K]_jj = 1 - (C/K) s - (M_T,jj/K) s^2 + ...
+    * ``excitation="common"``: all six actuators receive the same reference (a
+      heave motion at home): M_eq,j = sum_k (M_T)_jk, the heave modal mass per leg.
+    * C_eq,j = C_A (``Actuator.viscous_damping``): the plant has no other linear
+      damping (no joint damping; Coulomb friction excluded).
+
+    With K_p K_sv (``control.nominal.kp_ksv``), Eq. 10 gives the loop's
+    omega_n = sqrt(K_p K_sv / M_eq) and zeta = C_eq / (2 sqrt(K_p K_sv M_eq))
+    (:func:`implied_loop_parameters`).
+
+    Default scenario (650 kg platform, CoM 0.358 m above {P}; legs 24.3 deg
+    from vertical; rods 66 kg, barrels 30 kg): (J^-T M_P J^-1)_jj = 563.3 kg,
+    the heave share sum_k (J^-T M_P J^-1)_jk = 130.3 kg and the swing adds
+    9.7 / ~20 kg (common / single); so "single" gives about 650 kg and "common"
+    205.96 kg (Table 1, actuator 1), see tests/test_hydraulics.py.
+    """
+    if excitation not in EXCITATIONS:
+        raise ValueError(f"excitation: unknown value {excitation!r}; choose one of {list(EXCITATIONS)}")
+    validate_scenario(scenario)
+    M_T = joint_space_mass_matrix(scenario)
+    mass = np.diag(M_T).copy() if excitation == "single" else M_T.sum(axis=1)
+    damping = np.full(NUM_LEGS, float(scenario.actuator.viscous_damping))
+    return mass, damping
+
+
+def implied_loop_parameters(scenario: Scenario, excitation: str = "single",
+                            kp_ksv: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(omega_n (rad/s), zeta) of each actuator's P loop implied by Eq. 10.
+
+    ``kp_ksv`` defaults to ``scenario.control.nominal.kp_ksv`` (N/m).
+    """
+    mass, damping = equivalent_actuator_model(scenario, excitation)
+    k = float(scenario.control.nominal.kp_ksv if kp_ksv is None else kp_ksv)
+    return np.sqrt(k / mass), damping / (2.0 * np.sqrt(k * mass))
