@@ -1,0 +1,251 @@
+"""Digital-controller timing blocks: command hold, tick reference, tick logger.
+
+Timing design (the whole controller, see also :mod:`stewart_fapc.laws.tick`)
+--------------------------------------------------------------------------
+The controller runs at period h (10 ms). The plant is discrete too (the 1 ms
+MultibodyPlant, or the ZOH-exact :class:`~stewart_fapc.blocks.nominal_plant.
+NominalActuatorPlant` at period h). Drake evaluates all simultaneous discrete
+updates on the PRE-update context, so:
+
+* The tick's computation chain is ALGEBRAIC: every controller and compensator
+  output is a direct function of its block's discrete state and its inputs.
+  Each stateful block (observer x^1, x^2; FAPC theta, x_m[k-1]; TDC histories;
+  conventional SMC x_m[k-1]) advances in ONE periodic discrete update at
+  offset 0 (t_k = k h), one forward-Euler step from the pre-update values. At
+  the event of tick k the chain therefore evaluates exactly the note-§12
+  quantities of tick k from x^[k], theta[k] and x_m(t_k). (A discrete plant's
+  state is piecewise constant, so the sensor read at t_k before the update is
+  x(t_k).)
+* :class:`CommandHold` brings the command to the plant: a sample-and-hold that
+  samples its input at t_k - lead (periodic update, offset h - lead; lead
+  defaults to 1e-5 s and must be smaller than any plant step) plus an
+  initialization update that samples at t = 0. Nothing changes between
+  t_k - lead and t_k (no plant step, no controller update, same tick of the
+  reference), so the sample is u[k], and the hold outputs u[k] on
+  [t_k, t_{k+1}): the plant step that starts at t_k already uses u[k]. Without
+  the lead, the plant step at t_k would see u[k-1] (one extra period of delay).
+* :class:`TickReference` gives x_d, x_d', x_d'' at the tick time h round(t / h)
+  so that the chain sees the tick-k reference at t_k - lead and at t_k.
+* :class:`TickLogger` records its input at t_k - lead (periodic publish, offset
+  h - lead) and at initialization (tick 0), stamped with the tick time k h.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import Value
+from pydrake.systems.framework import LeafSystem, ValueProducer
+
+from stewart_fapc.blocks._common import finite_input, own_context
+from stewart_fapc.laws._validate import positive_scalar
+
+NUM_ACTUATORS = 6
+DEFAULT_LEAD = 1e-5  # s: the hold samples at t_k - lead (smaller than any plant step)
+
+
+def _check_lead(period: float, lead: float) -> tuple[float, float]:
+    period = positive_scalar(period, "period")
+    lead = positive_scalar(lead, "lead")
+    if not lead < period:
+        raise ValueError(f"lead: must be smaller than the period {period} s, got {lead} s")
+    return period, lead
+
+
+class CommandHold(LeafSystem):
+    """Sample-and-hold of the actuator command: u[k] on [t_k, t_{k+1}).
+
+    Samples at t = 0 (initialization) and at t_k - lead (periodic, offset
+    h - lead). See the module docstring for why the lead is needed.
+
+    Ports (size ``size``):
+        input  ``control_force``: the controller's (unheld) command, N.
+        output ``held_control_force``: the held command, N.
+
+    Args:
+        period: control period h, s.
+        lead: how long before t_k the sample is taken, s (< any plant step).
+        size: vector size (default 6 actuators).
+    """
+
+    def __init__(self, period: float, lead: float = DEFAULT_LEAD, size: int = NUM_ACTUATORS):
+        super().__init__()
+        self.period, self.lead = _check_lead(period, lead)
+        self._input = self.DeclareVectorInputPort(name="control_force", size=size)
+        self._state = self.DeclareDiscreteState(size)
+        self.DeclareInitializationDiscreteUpdateEvent(update=self._sample)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self.period, offset_sec=self.period - self.lead, update=self._sample)
+        self.DeclareStateOutputPort("held_control_force", self._state)
+
+    def _sample(self, context, discrete_state):
+        value = finite_input(self, self._input, context)
+        discrete_state.get_mutable_vector().SetFromVector(value)
+
+
+class TickReference(LeafSystem):
+    """Reference x_d, x_d', x_d'' evaluated at the tick time h round(t / h).
+
+    Ports (size ``size``; no inputs):
+        output ``desired_stroke``: x_d, m.
+        output ``desired_rate``: x_d', m/s.
+        output ``desired_acceleration``: x_d'', m/s^2.
+
+    Args:
+        reference: ``reference(t) -> (xd, vd, ad)`` with arrays of shape (size,), or
+            an object with such a method named ``evaluate`` or ``__call__``.
+        period: control period h, s.
+        size: number of actuators.
+    """
+
+    def __init__(self, reference, period: float, size: int = NUM_ACTUATORS):
+        super().__init__()
+        if callable(reference):
+            self._reference = reference
+        elif callable(getattr(reference, "evaluate", None)):
+            self._reference = reference.evaluate
+        else:
+            raise TypeError("reference: expected a callable reference(t) -> (xd, vd, ad) or an "
+                            f"object with an evaluate(t) method, got {type(reference).__name__}")
+        self.period = positive_scalar(period, "period")
+        self._size = size
+        self._cache = self.DeclareCacheEntry(
+            description="reference at the tick time",
+            value_producer=ValueProducer(allocate=lambda: Value[object](None),
+                                         calc=self._calc_reference),
+            prerequisites_of_calc={self.time_ticket()})
+        for index, name in enumerate(("desired_stroke", "desired_rate", "desired_acceleration")):
+            self.DeclareVectorOutputPort(
+                name=name, size=size,
+                calc=lambda context, output, index=index: output.SetFromVector(
+                    self._cache.Eval(context)[index]),
+                prerequisites_of_calc={self._cache.ticket()})
+
+    def tick_time(self, t: float) -> float:
+        """h round(t / h): the tick whose quantities the controller computes at t."""
+        return round(t / self.period) * self.period
+
+    def _calc_reference(self, context, value):
+        t = self.tick_time(context.get_time())
+        result = self._reference(t)
+        try:
+            arrays = tuple(np.asarray(item, dtype=float).reshape(-1) for item in result)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"reference(t={t}): expected (xd, vd, ad), got {result!r}") from error
+        names = ("x_d", "x_d'", "x_d''")
+        if len(arrays) != 3:
+            raise ValueError(f"reference(t={t}): expected 3 arrays (xd, vd, ad), got {len(arrays)}")
+        for name, array in zip(names, arrays):
+            if array.shape != (self._size,):
+                raise ValueError(f"reference(t={t}): {name} has shape {array.shape}, expected "
+                                 f"({self._size},)")
+            if not np.all(np.isfinite(array)):
+                j = int(np.flatnonzero(~np.isfinite(array))[0])
+                raise ValueError(f"reference(t={t}): {name} of actuator {j + 1} is not finite")
+        value.set_value(arrays)
+
+
+class TickLog:
+    """Samples recorded by a :class:`TickLogger` (like Drake's ``VectorLog``)."""
+
+    def __init__(self, size: int):
+        self._size = size
+        self._times: list[float] = []
+        self._data: list[np.ndarray] = []
+
+    def clear(self) -> None:
+        self._times.clear()
+        self._data.clear()
+
+    def add(self, time: float, value) -> None:
+        self._times.append(time)
+        self._data.append(np.array(value, dtype=float))
+
+    def num_samples(self) -> int:
+        return len(self._times)
+
+    def sample_times(self) -> np.ndarray:
+        """Tick times k h, shape (N,), s."""
+        return np.array(self._times)
+
+    def data(self) -> np.ndarray:
+        """Samples, shape (size, N) as Drake's loggers."""
+        if not self._data:
+            return np.zeros((self._size, 0))
+        return np.stack(self._data, axis=1)
+
+
+class TickLogger(LeafSystem):
+    """Records its input once per tick, at t_k - lead, stamped with the tick time k h.
+
+    Tick 0 is recorded at initialization; the log is cleared there too. Read it
+    with :meth:`FindLog` (root or own context), or with :meth:`sample_times` /
+    :meth:`data` for the log written last (after a simulation).
+
+    Ports:
+        input ``data`` (size ``size``): the signal to record (any unit).
+
+    Args:
+        size: input size.
+        period: control period h, s.
+        lead: the recording happens at t_k - lead, s.
+    """
+
+    def __init__(self, size: int, period: float, lead: float = DEFAULT_LEAD):
+        super().__init__()
+        self.period, self.lead = _check_lead(period, lead)
+        self._size = int(size)
+        self._input = self.DeclareVectorInputPort(name="data", size=self._size)
+        self._log_entry = self.DeclareCacheEntry(
+            description="tick log",
+            value_producer=ValueProducer(allocate=lambda: Value[object](TickLog(self._size)),
+                                         calc=lambda context, value: None),
+            prerequisites_of_calc={self.nothing_ticket()})
+        self._last_log: TickLog | None = None
+        self.DeclareInitializationPublishEvent(publish=self._initialize)
+        self.DeclarePeriodicPublishEvent(period_sec=self.period,
+                                         offset_sec=self.period - self.lead,
+                                         publish=self._record)
+
+    def _log(self, context) -> TickLog:
+        log = self._log_entry.get_mutable_cache_entry_value(context).GetMutableValueOrThrow()
+        self._last_log = log
+        return log
+
+    def _initialize(self, context):
+        self._log(context).clear()
+        self._record(context)
+
+    def _record(self, context):
+        value = self._input.Eval(context)
+        tick = round(context.get_time() / self.period)
+        self._log(context).add(tick * self.period, value)
+
+    def FindLog(self, context) -> TickLog:
+        """The log stored in ``context`` (the root context or this system's own)."""
+        own = own_context(self, context)
+        return self._log_entry.get_mutable_cache_entry_value(own).GetMutableValueOrThrow()
+
+    def sample_times(self) -> np.ndarray:
+        """Tick times of the log written last, s."""
+        return self._require_log().sample_times()
+
+    def data(self) -> np.ndarray:
+        """Data (size x N) of the log written last."""
+        return self._require_log().data()
+
+    def _require_log(self) -> TickLog:
+        if self._last_log is None:
+            raise RuntimeError(f"{self.get_name()}: nothing logged yet; run a simulation first")
+        return self._last_log
+
+
+def add_tick_logger(builder, output_port, name: str, period: float,
+                    lead: float = DEFAULT_LEAD) -> TickLogger:
+    """Add a :class:`TickLogger` named ``name`` for ``output_port`` and connect it."""
+    logger = builder.AddNamedSystem(name, TickLogger(output_port.size(), period, lead))
+    builder.Connect(output_port, logger.get_input_port())
+    return logger
+
+
+__all__ = ["CommandHold", "TickReference", "TickLogger", "TickLog", "add_tick_logger",
+           "DEFAULT_LEAD"]
