@@ -89,11 +89,12 @@ class Inertia:
     payload_com_height: float = 0.45
     payload_inertia: list[float] = field(default_factory=lambda: [110.0, 110.0, 140.0])
     # Cylinder barrel (on the universal joint) of each leg, kg.
-    cylinder_mass: float = 30.0
+    # Light legs (a ~30 kN cylinder) keep the P loop of Eq. 8 (K_p K_sv =
+    # 13181.6 N/m) statically stable under gravity: see
+    # hydraulics.linearised_p_loop (heavier legs tip the platform over).
+    cylinder_mass: float = 20.0
     # Piston and rod (on the prismatic joint) of each leg: M_A of Eq. 5, kg.
-    # 65.8 puts the common-mode (heave) equivalent mass per leg at 205.9 kg
-    # (Table 1): hydraulics.equivalent_actuator_model(s, "common").
-    rod_mass: float = 65.8
+    rod_mass: float = 12.0
 
 
 @dataclass
@@ -102,8 +103,9 @@ class Actuator:
 
     # Spool constant K_sv: force per valve volt, N/V (30 kN at the 10 V limit).
     spool_constant: float = 3000.0
-    # Viscous damping C_A, N s/m: 2 zeta omega_n M_n of Table 1 (0.74, 8 rad/s, 205.96 kg).
-    viscous_damping: float = 2438.6
+    # Viscous damping C_A, N s/m: zeta = 0.74 (Table 1) for the common-mode
+    # equivalent mass 144.7 kg: 2 * 0.74 * sqrt(13181.6 * 144.7).
+    viscous_damping: float = 2044.2
     # Valve command limit |U_A| <= valve_limit, V.
     valve_limit: float = 10.0
     # Coulomb friction force magnitude (0 disables), N.

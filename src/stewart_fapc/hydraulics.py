@@ -152,10 +152,24 @@ def equivalent_actuator_model(scenario: Scenario, excitation: str = "single") ->
     (:func:`implied_loop_parameters`).
 
     Default scenario (650 kg platform, CoM 0.358 m above {P}; legs 24.3 deg
-    from vertical; rods 66 kg, barrels 30 kg): (J^-T M_P J^-1)_jj = 563.3 kg,
-    the heave share sum_k (J^-T M_P J^-1)_jk = 130.3 kg and the swing adds
-    9.7 / ~20 kg (common / single); so "single" gives about 650 kg and "common"
-    205.96 kg (Table 1, actuator 1), see tests/test_hydraulics.py.
+    from vertical; rods M_A = 12 kg, barrels 20 kg):
+
+    ====================  ==========  ==========
+    part (kg)              "single"    "common"
+    ====================  ==========  ==========
+    M_A                      12.0        12.0
+    platform                563.3       130.3
+    leg swing                56.4         2.4
+    M_eq                    631.8       144.7
+    omega_n (rad/s)           4.57        9.54
+    zeta (C_A = 2044.2)       0.35        0.74
+    ====================  ==========  ==========
+
+    Table 1's M_n ~ 206 kg (omega_n ~ 8 rad/s) is not reachable for a single
+    actuator on this geometry with a 500 kg payload: the platform share alone
+    is >= 360 kg even for a 500 kg point mass at the {P} origin. Gravity also
+    adds a negative stiffness (:func:`gravity_stiffness`) that this function
+    leaves out; :func:`linearised_p_loop` has the complete linear model.
     """
     if excitation not in EXCITATIONS:
         raise ValueError(f"excitation: unknown value {excitation!r}; choose one of {list(EXCITATIONS)}")
@@ -175,3 +189,48 @@ def implied_loop_parameters(scenario: Scenario, excitation: str = "single",
     mass, damping = equivalent_actuator_model(scenario, excitation)
     k = float(scenario.control.nominal.kp_ksv if kp_ksv is None else kp_ksv)
     return np.sqrt(k / mass), damping / (2.0 * np.sqrt(k * mass))
+
+
+def gravity_stiffness(scenario: Scenario, pose=None, step: float = 1e-4) -> np.ndarray:
+    """K_g = dF_static/dx at ``pose`` (default home): gravity's stiffness in stroke coordinates, N/m (6, 6).
+
+    F_static(x) = :func:`stewart_fapc.model.static_leg_forces` at the pose
+    forward kinematics gives for strokes x (platform and legs); K_g is its
+    Jacobian by central differences (``step`` in m), symmetrised (it is the
+    Hessian of the potential energy in x). Negative eigenvalues mean gravity
+    pushes the platform away from the pose (inclined legs under compression
+    act like inverted pendulums); a position loop of stiffness k per leg holds
+    the pose only if k + min eig(K_g) > 0.
+    """
+    g = scenario.geometry
+    pose = kinematics.home_pose(g) if pose is None else np.asarray(pose, dtype=float)
+    lengths = kinematics.inverse_kinematics(pose, g)
+    columns = []
+    for j in range(NUM_LEGS):
+        dL = np.zeros(NUM_LEGS)
+        dL[j] = step
+        plus = kinematics.forward_kinematics(lengths + dL, g, initial_guess=pose)
+        minus = kinematics.forward_kinematics(lengths - dL, g, initial_guess=pose)
+        columns.append((model.static_leg_forces(plus, scenario)
+                        - model.static_leg_forces(minus, scenario)) / (2.0 * step))
+    K_g = np.column_stack(columns)
+    return 0.5 * (K_g + K_g.T)
+
+
+def linearised_p_loop(scenario: Scenario, kp_ksv: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(M, C, K) of the six P loops linearised about home: M x'' + C x' + K x = kp_ksv r.
+
+    The loop is U_A = K_p (r - x) + F_static(home) / K_sv (gravity
+    feed-forward), within the valve limit, on the plant of Eq. 5-6:
+    M = :func:`joint_space_mass_matrix`, C = C_A I, K = kp_ksv I + K_g
+    (:func:`gravity_stiffness`). ``kp_ksv`` defaults to
+    ``scenario.control.nominal.kp_ksv``. The loop is statically stable iff
+    min eig(K) > 0 (default scenario: 13181.6 - 10899 = 2283 N/m, a margin
+    of 17 %; with the heavier legs of a first draft, rods 66 kg and barrels
+    30 kg, it was -1820 N/m: the platform slowly tipped over).
+    """
+    k = float(scenario.control.nominal.kp_ksv if kp_ksv is None else kp_ksv)
+    M = joint_space_mass_matrix(scenario)
+    C = float(scenario.actuator.viscous_damping) * np.eye(NUM_LEGS)
+    K = k * np.eye(NUM_LEGS) + gravity_stiffness(scenario)
+    return M, C, K
