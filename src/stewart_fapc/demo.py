@@ -87,8 +87,13 @@ def build_hold_diagram(scenario: Scenario, feedforward: bool = True):
     return builder.Build(), platform, loggers, force_ff
 
 
-def run_demo(scenario: Scenario | None = None, duration: float = 2.0, feedforward: bool = True) -> DemoResult:
-    """Hold the platform at home for ``duration`` s; return the figures."""
+def run_demo(scenario: Scenario | None = None, duration: float = 2.0, feedforward: bool = True,
+             initial_pose=None) -> DemoResult:
+    """Hold the platform at home for ``duration`` s; return the figures.
+
+    ``initial_pose`` (6,): start there at rest instead of at home (the loop
+    still holds home), e.g. to see the loop pull the platform back.
+    """
     scenario = load_scenario() if scenario is None else scenario
     duration = float(duration)
     if not np.isfinite(duration) or duration <= 0:
@@ -97,7 +102,8 @@ def run_demo(scenario: Scenario | None = None, duration: float = 2.0, feedforwar
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     plant_context = platform.plant.GetMyMutableContextFromRoot(context)
-    set_platform_pose(platform, plant_context, kinematics.home_pose(scenario.geometry))
+    start_pose = kinematics.home_pose(scenario.geometry) if initial_pose is None else initial_pose
+    set_platform_pose(platform, plant_context, start_pose)
     simulator.Initialize()
     start = time.perf_counter()
     simulator.AdvanceTo(duration)
