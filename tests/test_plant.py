@@ -166,6 +166,22 @@ def test_constraint_gap_system_measures_a_stroke_offset(scenario, platform_and_c
     np.testing.assert_allclose(dut.get_output_port().Eval(context), [0, 0, 0, 1e-3, 0, 0], atol=1e-12)
 
 
+def test_constraint_gap_from_state_equals_plant_computation(scenario, platform_and_context):
+    platform, plant_context, _, _ = platform_and_context
+    rng = np.random.default_rng(4)
+    for pose in random_reachable_poses(scenario, 5, seed=13):
+        set_platform_pose(platform, plant_context, pose)
+        q = platform.plant.GetPositions(plant_context).copy()
+        joints = [j.position_start() + i for j in platform.universal_joints for i in range(2)]
+        joints += list(platform.stroke_position_indices)
+        q[joints] += rng.normal(scale=0.01, size=len(joints))  # break the loops
+        platform.plant.SetPositions(plant_context, q)
+        expected = platform.constraint_gap(plant_context)
+        assert np.min(expected) > 1e-4
+        np.testing.assert_allclose(platform.constraint_gap_from_state(
+            platform.plant.GetPositionsAndVelocities(plant_context)), expected, atol=1e-12)
+
+
 def test_loop_closure_two_seconds_under_gravity(scenario):
     result = run_demo(scenario, duration=2.0)
     # Measured on drake 1.51.1 at 1 ms: 8.4e-9 m (SAP's near-rigid constraint

@@ -43,6 +43,7 @@ class DemoResult:
     feedforward_force: np.ndarray  # (6,) gravity feed-forward, N
     wall_time: float  # s spent in Simulator.AdvanceTo
     real_time_factor: float  # simulated / wall time
+    cpu_time: float  # process CPU time in Simulator.AdvanceTo, s (robust on a loaded machine)
 
     def summary(self) -> str:
         strokes = " ".join(f"{1e3 * x:+.4f}" for x in self.final_strokes)
@@ -51,7 +52,8 @@ class DemoResult:
             f"leg strokes at the end [mm]: {strokes}\n"
             f"largest |stroke| over the run: {1e3 * self.max_abs_stroke:.4f} mm\n"
             f"largest ball-constraint gap: {self.max_constraint_gap:.3e} m\n"
-            f"real-time factor: {self.real_time_factor:.2f} (wall {self.wall_time:.2f} s)"
+            f"real-time factor: {self.real_time_factor:.2f} (wall {self.wall_time:.2f} s; "
+            f"{self.duration / self.cpu_time:.2f} by CPU time)"
         )
 
 
@@ -105,9 +107,9 @@ def run_demo(scenario: Scenario | None = None, duration: float = 2.0, feedforwar
     start_pose = kinematics.home_pose(scenario.geometry) if initial_pose is None else initial_pose
     set_platform_pose(platform, plant_context, start_pose)
     simulator.Initialize()
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     simulator.AdvanceTo(duration)
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     strokes = loggers["stroke"].FindLog(context).data()
     gaps = loggers["constraint_gap"].FindLog(context).data()
     if not (np.all(np.isfinite(strokes)) and np.all(np.isfinite(gaps))):
@@ -122,4 +124,5 @@ def run_demo(scenario: Scenario | None = None, duration: float = 2.0, feedforwar
         feedforward_force=force_ff,
         wall_time=wall,
         real_time_factor=duration / wall,
+        cpu_time=cpu,
     )

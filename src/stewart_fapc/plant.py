@@ -96,6 +96,12 @@ class StewartPlatform:
         default_context = plant.CreateDefaultContext()
         self._X_WF = [j.frame_on_parent().CalcPoseInWorld(default_context) for j in self.universal_joints]
         self._check_structure()
+        # For constraint_gap_from_state (pure numpy on the state vector).
+        self._free_start = self.platform_body.floating_positions_start()
+        self._universal_indices = np.array([[j.position_start(), j.position_start() + 1]
+                                            for j in self.universal_joints])
+        self._p_WF = np.array([X.translation() for X in self._X_WF])
+        self._R_WF = np.array([X.rotation().matrix() for X in self._X_WF])
 
     def _check_structure(self) -> None:
         """Fail loudly if the parsed model is not what set_platform_pose assumes."""
@@ -164,6 +170,34 @@ class StewartPlatform:
             X_WR = rod.EvalPoseInWorld(plant_context).GetAsMatrix34()
             tips[k] = X_WR[:, :3] @ self.rod_tip_offsets[k] + X_WR[:, 3]
         return np.sqrt(np.sum((tips - points) ** 2, axis=1))
+
+    def constraint_gap_from_state(self, state) -> np.ndarray:
+        """:meth:`constraint_gap` computed in numpy from a plant state [q; v] (or q), m, (6,).
+
+        Same result as :meth:`constraint_gap` (tested to 1e-12 m) at a fraction
+        of the cost: platform pose from the free body's quaternion and
+        position, rod tips from R_WC = R_WF Rx(t1) Ry(t2) and the strokes.
+        """
+        q = np.asarray(state, dtype=float)
+        f = self._free_start
+        w, x, y, z = (float(c) for c in q[f:f + 4])
+        scale = 2.0 / (w * w + x * x + y * y + z * z)  # unit quaternion up to rounding
+        R_WP = np.array([
+            [1 - scale * (y * y + z * z), scale * (x * y - w * z), scale * (x * z + w * y)],
+            [scale * (x * y + w * z), 1 - scale * (x * x + z * z), scale * (y * z - w * x)],
+            [scale * (x * z - w * y), scale * (y * z + w * x), 1 - scale * (x * x + y * y)],
+        ])
+        points = self.platform_joint_offsets @ R_WP.T + q[f + 4:f + 7]
+        angles = q[self._universal_indices]  # (6, 2): t1, t2
+        sin, cos = np.sin(angles), np.cos(angles)
+        # Rx(t1) Ry(t2) e_z = [sin t2, -sin t1 cos t2, cos t1 cos t2], scaled by the rod length.
+        axis_F = np.empty((NUM_LEGS, 3))
+        axis_F[:, 0] = sin[:, 1]
+        axis_F[:, 1] = -sin[:, 0] * cos[:, 1]
+        axis_F[:, 2] = cos[:, 0] * cos[:, 1]
+        axis_F *= (self.home_lengths + q[self.stroke_position_indices])[:, None]
+        difference = self._p_WF + (self._R_WF @ axis_F[:, :, None])[:, :, 0] - points
+        return np.sqrt((difference * difference).sum(axis=1))
 
     def set_pose(self, plant_context, pose, pose_velocity=None) -> None:
         """Same as :func:`set_platform_pose` (``set_platform_pose(self, ...)``)."""
@@ -295,23 +329,19 @@ class LegSensor(LeafSystem):
 class ConstraintGap(LeafSystem):
     """Ball-constraint gaps (rod tip to platform joint point) from the plant state.
 
-    Input ``plant_state`` (nq + nv). Output ``constraint_gap`` (6, m).
-    Uses a private scratch plant context (not thread-safe across simultaneous
-    evaluations; fine for logging in one simulator).
+    Input ``plant_state`` (nq + nv). Output ``constraint_gap`` (6, m), by
+    :meth:`StewartPlatform.constraint_gap_from_state` (numpy; no plant context).
     """
 
     def __init__(self, platform: StewartPlatform):
         super().__init__()
         self._platform = platform
-        self._scratch = platform.plant.CreateDefaultContext()
         self._state_port = self.DeclareVectorInputPort(
             name="plant_state", size=platform.num_positions + platform.num_velocities)
         self.DeclareVectorOutputPort(name="constraint_gap", size=NUM_LEGS, calc=self._calc_gap)
 
     def _calc_gap(self, context, output: BasicVector) -> None:
-        x = self._state_port.Eval(context)
-        self._platform.plant.SetPositionsAndVelocities(self._scratch, x)
-        output.SetFromVector(self._platform.constraint_gap(self._scratch))
+        output.SetFromVector(self._platform.constraint_gap_from_state(self._state_port.Eval(context)))
 
 
 def add_leg_sensor(builder, platform: StewartPlatform, name: str = "leg_sensor") -> LegSensor:
