@@ -184,8 +184,8 @@ def test_constraint_gap_from_state_equals_plant_computation(scenario, platform_a
 
 def test_loop_closure_two_seconds_under_gravity(scenario):
     result = run_demo(scenario, duration=2.0)
-    # Measured on drake 1.51.1 at 1 ms: 8.4e-9 m (SAP's near-rigid constraint
-    # sags in proportion to the load; ~h^2).
+    # Measured on drake 1.51.1 at 1 ms: 3.1e-8 m (SAP's near-rigid constraint
+    # gives in proportion to the load, ~h^2: 1.2e-7 m at 2 ms, 7.7e-7 m at 5 ms).
     assert result.max_constraint_gap < 1e-5
     assert result.max_abs_stroke < 1e-6
     np.testing.assert_allclose(result.final_pose, kinematics.home_pose(scenario.geometry), atol=1e-6)
@@ -272,3 +272,16 @@ def test_statics_with_leg_weight(scenario, offset):
     np.testing.assert_allclose(forces, model.static_leg_forces(final, scenario), rtol=0.02)
     platform_only = model.static_leg_forces(final, scenario, include_legs=False)
     assert np.max(np.abs(forces - platform_only) / np.abs(forces)) > 0.05
+
+
+def test_demo_command_prints_the_figures():
+    from click.testing import CliRunner
+
+    from stewart_fapc.cli import main
+
+    result = CliRunner().invoke(main, ["demo", "--duration", "0.2"])
+    assert result.exit_code == 0, result.output
+    for text in ("leg strokes at the end [mm]", "largest ball-constraint gap", "real-time factor"):
+        assert text in result.output
+    bad = CliRunner().invoke(main, ["demo", "--duration", "0"])
+    assert bad.exit_code != 0 and "duration" in bad.output
