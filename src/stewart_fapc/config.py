@@ -293,6 +293,11 @@ class Scenario:
     # Controller preset name ("default", "paper") or a path to a preset YAML.
     preset: str = "default"
     control: ControlParams = field(default_factory=ControlParams)
+    # Source of control.nominal (M_n, C_n of Eq. 7): "preset" (the preset's
+    # values, Table 1) or a path to an identification.json written by
+    # `stewart-fapc identify`; load_scenario then uses the identified values
+    # (identification.apply_identified_nominal). Relative to the scenario file.
+    nominal_source: str = "preset"
     # Reference: a !MotionCueReference (default) or a !CsvPoseReference.
     reference: MotionCueReference | CsvPoseReference = field(default_factory=MotionCueReference)
     sensors: SensorConfig = field(default_factory=SensorConfig)
@@ -386,6 +391,14 @@ def load_scenario(path: str | os.PathLike | None = None) -> Scenario:
     if isinstance(reference, CsvPoseReference) and reference.path:
         # A relative CSV path is relative to the scenario file.
         reference.path = str((path.parent / reference.path).resolve())
+    if isinstance(scenario.nominal_source, str) and scenario.nominal_source not in ("", "preset"):
+        from stewart_fapc import identification
+
+        source = path.parent / scenario.nominal_source
+        try:
+            scenario = identification.apply_identified_nominal(scenario, source.resolve())
+        except ValueError as error:
+            raise ConfigError(f"nominal_source: {error}") from None
     validate_scenario(scenario)
     return scenario
 
@@ -544,6 +557,9 @@ def validate_scenario(s: Scenario) -> None:
     _choice(s.controller, CONTROLLERS, "controller")
     _choice(s.compensator, COMPENSATORS, "compensator")
     validate_control(s.control)
+    if not isinstance(s.nominal_source, str) or not s.nominal_source:
+        raise ConfigError(f"nominal_source: expected \"preset\" or a path to an "
+                          f"identification.json, got {s.nominal_source!r}")
     validate_reference(s.reference)
     validate_sensors(s.sensors)
     duration = _positive(s.duration, "duration")

@@ -913,8 +913,9 @@ def figures(report: IdentificationReport) -> dict:
         raw = np.roll(c.raw, lead)[: lags.size]
         ax.plot(lags * h, raw / h, color="0.6", lw=0.8, label="compressed (nonlinear part at lag < 0)")
         ax.plot(r.fit.lag, r.fit.impulse_response / h, lw=1.2, label="equivalent impulse response")
-        ax.plot(r.fit.lag, r.fit.model_impulse_response / h, "--", lw=1.0,
-                label=f"model ω_n={r.omega_n:.2f}, ζ={r.zeta:.3f} (ρ={r.fit.cross_correlation:.4f})")
+        ax.plot(r.fit.lag, r.fit.gain * r.fit.model_impulse_response / h, "--", lw=1.0,
+                label=f"model ω_n={r.omega_n:.2f}, ζ={r.zeta:.3f} x gain {r.fit.gain:.3g} "
+                      f"(ρ={r.fit.cross_correlation:.4f})")
         ax.axvspan(0, c.window_samples * h, color="C2", alpha=0.07)
         ax.set(title=f"actuator {r.actuator}", xlabel="lag [s]", ylabel="g_eq / h [1/s]")
         ax.grid(alpha=0.3)
@@ -928,11 +929,12 @@ def figures(report: IdentificationReport) -> dict:
         b = r.fit.bode
         colour = f"C{k % 10}"
         ax_m.semilogx(b.frequency, b.magnitude_db(b.measured), ".", ms=2, color=colour, alpha=0.5)
-        ax_m.semilogx(b.frequency, b.magnitude_db(b.model), "-", lw=1.0, color=colour,
+        ax_m.semilogx(b.frequency, b.magnitude_db(r.fit.gain * b.model), "-", lw=1.0, color=colour,
                       label=f"actuator {r.actuator}")
         ax_p.semilogx(b.frequency, b.phase_deg(b.measured), ".", ms=2, color=colour, alpha=0.5)
         ax_p.semilogx(b.frequency, b.phase_deg(b.model), "-", lw=1.0, color=colour)
-    ax_m.set(ylabel="gain [dB]", title="Fig. 6 analogue: Bode plot (dots: measured, lines: model)")
+    ax_m.set(ylabel="gain [dB]",
+             title="Fig. 6 analogue: Bode plot (dots: measured, lines: model x fitted gain)")
     ax_p.set(xlabel="ω [rad/s]", ylabel="phase [deg]")
     for ax in (ax_m, ax_p):
         ax.grid(alpha=0.3, which="both")
