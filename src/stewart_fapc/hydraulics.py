@@ -168,8 +168,18 @@ def equivalent_actuator_model(scenario: Scenario, excitation: str = "single") ->
     Table 1's M_n ~ 206 kg (omega_n ~ 8 rad/s) is not reachable for a single
     actuator on this geometry with a 500 kg payload: the platform share alone
     is >= 360 kg even for a 500 kg point mass at the {P} origin. Gravity also
-    adds a negative stiffness (:func:`gravity_stiffness`) that this function
-    leaves out; :func:`linearised_p_loop` has the complete linear model.
+    adds a negative stiffness (:func:`gravity_stiffness`, diagonal -7200 N/m
+    against K_p K_sv = 13181.6 N/m) that this function leaves out;
+    :func:`linearised_p_loop` has the complete linear model. From it, a P-loop
+    identification sees (impulse response over 3 s at 10 ms, best
+    second-order shape):
+
+    * common excitation: a clean second-order loop, omega_n 9.50 rad/s,
+      zeta 0.75, correlation 1.000 (M_n 146 kg, C_n 2081 N s/m by Eq. 10);
+    * one actuator excited, others held at 0: a mix of modes dominated by a
+      slow gravity-softened tilt mode (static gain 2.8 instead of 1), best fit
+      omega_n ~2.8 rad/s, zeta ~1, correlation 0.93 -- *not* near Table 1 and
+      not near the "single" value above.
     """
     if excitation not in EXCITATIONS:
         raise ValueError(f"excitation: unknown value {excitation!r}; choose one of {list(EXCITATIONS)}")
