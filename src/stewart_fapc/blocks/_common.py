@@ -11,15 +11,17 @@ NUM_ACTUATORS = 6
 
 def finite_input(system, port, context, name: str | None = None) -> np.ndarray:
     """Evaluate a vector input port; ``RuntimeError`` naming the block, port, actuator and time
-    if it is unconnected or non-finite (no silent NaN)."""
-    name = name or port.get_name()
-    if not port.HasValue(context):
-        raise RuntimeError(f"{system.get_name()}: input port '{name}' is not connected")
+    if it is non-finite (no silent NaN). An unconnected port raises Drake's own error, which
+    names the port and the system."""
     value = port.Eval(context)
-    if not np.all(np.isfinite(value)):
-        j = int(np.flatnonzero(~np.isfinite(value))[0])
-        raise RuntimeError(f"{system.get_name()}: input '{name}' of actuator {j + 1} is not "
-                           f"finite at t = {context.get_time():.6g} s: {value[j]}")
+    total = float(np.add.reduce(value))
+    if total - total != 0.0:  # fast path: NaN or inf somewhere (or an overflowing sum)
+        bad = ~np.isfinite(value)
+        if np.any(bad):
+            j = int(np.flatnonzero(bad)[0])
+            raise RuntimeError(f"{system.get_name()}: input '{name or port.get_name()}' of "
+                               f"actuator {j + 1} is not finite at t = "
+                               f"{context.get_time():.6g} s: {value[j]}")
     return value
 
 

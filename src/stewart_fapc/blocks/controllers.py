@@ -253,7 +253,8 @@ def add_controller(builder, control_params, controller="observer-smc", compensat
                         smc.GetInputPort("perturbation_estimate"))
         for port in ("control_force", "nominal_control"):
             builder.Connect(smc.GetOutputPort(port), compensator_system.GetInputPort(port))
-        builder.Connect(smc.GetOutputPort("observer_drive"), observer.GetInputPort("observer_drive"))
+        builder.Connect(smc.GetOutputPort("observer_drive"),
+                        observer.GetInputPort("observer_drive"))
         for key in ("control_force", "nominal_control", "sliding_surface", "observer_drive"):
             signals[key] = smc.GetOutputPort(key)
         for key in ("stroke_estimate", "rate_estimate", "estimate_error"):

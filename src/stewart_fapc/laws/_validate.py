@@ -50,7 +50,8 @@ def require_finite(value, name: str, where: str = "", actuator_axis: int = 0) ->
     ``actuator_axis`` is the axis that indexes the actuators (named 1..n in the message).
     """
     array = np.asarray(value, dtype=float)
-    if not np.all(np.isfinite(array)):
+    total = float(np.add.reduce(array, axis=None))
+    if total - total != 0.0 and not np.all(np.isfinite(array)):  # fast path first
         index = np.unravel_index(int(np.flatnonzero(~np.isfinite(array))[0]), array.shape)
         leg = f" (actuator {index[actuator_axis] + 1})" if array.ndim >= 1 else ""
         suffix = f" {where}" if where else ""

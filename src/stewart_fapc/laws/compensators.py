@@ -46,9 +46,14 @@ def compensator_parts(name: str) -> tuple[str, ...]:
                          f"{list(COMPENSATOR_PARTS)}") from None
 
 
-def rpc_estimate(observer: SlidingObserverLaw, stroke_estimate, measured_stroke):
-    """Psi^_RPC = M_n dx^2/dt + C_n x^2 - mu = -M_n g2(x~1) (Eq. 39, note §7), N."""
-    return -observer.mass * observer.terms(stroke_estimate, measured_stroke).g2
+def rpc_estimate(observer: SlidingObserverLaw, stroke_estimate, measured_stroke, terms=None):
+    """Psi^_RPC = M_n dx^2/dt + C_n x^2 - mu = -M_n g2(x~1) (Eq. 39, note §7), N.
+
+    ``terms`` may pass the observer's terms of this tick to avoid recomputing them.
+    """
+    if terms is None:
+        terms = observer.terms(stroke_estimate, measured_stroke)
+    return -observer.mass * terms.g2
 
 
 class TimeDelayLaw:

@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from stewart_fapc.laws._validate import per_actuator, positive_scalar
+from stewart_fapc.laws.observer import clip_unit
 
 NUM_MEMBERSHIPS = 3
 NUM_RULES = NUM_MEMBERSHIPS * NUM_MEMBERSHIPS
@@ -88,8 +89,8 @@ class FuzzyAdaptiveNetwork:
 
     def inputs(self, stroke_estimate, rate_estimate):
         """Normalised inputs (z1, z2), each (n,) in [-1, 1] (note §6.1)."""
-        z1 = np.clip(np.asarray(stroke_estimate, dtype=float) / self.stroke_range, -1.0, 1.0)
-        z2 = np.clip(np.asarray(rate_estimate, dtype=float) / self.rate_range, -1.0, 1.0)
+        z1 = clip_unit(np.asarray(stroke_estimate, dtype=float) / self.stroke_range)
+        z2 = clip_unit(np.asarray(rate_estimate, dtype=float) / self.rate_range)
         return z1, z2
 
     def memberships(self, z):
@@ -114,7 +115,7 @@ class FuzzyAdaptiveNetwork:
 
     def project(self, weights):
         """Box projection |theta_r| <= theta_max (note §14.7)."""
-        return np.clip(weights, -self.theta_max, self.theta_max)
+        return np.minimum(np.maximum(weights, -self.theta_max), self.theta_max)
 
     def adapt(self, weights, basis, estimate_error, rate_error, period):
         """One step of Eq. 37 with projection (note §6.5).

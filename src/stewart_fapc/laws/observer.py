@@ -25,9 +25,14 @@ import numpy as np
 from stewart_fapc.laws._validate import per_actuator, positive_scalar
 
 
+def clip_unit(z):
+    """clip(z, -1, 1) (np.minimum/np.maximum: several times cheaper than np.clip on 6-vectors)."""
+    return np.minimum(np.maximum(z, -1.0), 1.0)
+
+
 def sat(z, eps):
     """sat(z; eps) = clip(z / eps, -1, 1): the paper's boundary-layer saturation."""
-    return np.clip(np.asarray(z, dtype=float) / eps, -1.0, 1.0)
+    return clip_unit(np.asarray(z, dtype=float) / eps)
 
 
 @dataclass(frozen=True)
@@ -65,6 +70,7 @@ class SlidingObserverLaw:
         self.alpha2 = positive_scalar(alpha2, "observer.alpha2", allow_zero=True)
         self.eps_o = positive_scalar(eps_o, "observer.eps_o")
         self.a = self.damping / self.mass  # a = C_n / M_n, 1/s (note §3.1)
+        self._inner_slope = self.k1 / self.eps_o + self.alpha1  # g1' inside the layer
 
     @classmethod
     def from_params(cls, nominal, observer):
@@ -88,11 +94,11 @@ class SlidingObserverLaw:
     def terms(self, stroke_estimate, measured_stroke) -> ObserverTerms:
         """g1, g2 and dg1/dx~1 from x^1 and the measured stroke x_m (note §3.1, §4)."""
         xt1 = np.asarray(stroke_estimate, dtype=float) - np.asarray(measured_stroke, dtype=float)
-        sg = sat(xt1, self.eps_o)
+        sg = clip_unit(xt1 / self.eps_o)
         g1 = self.k1 * sg + self.alpha1 * xt1
         g2 = self.k2 * sg + self.alpha2 * xt1
         # g1' = k1/eps_o + alpha1 strictly inside the layer, alpha1 outside (note §4, §12).
-        g1p = np.where(np.abs(xt1) < self.eps_o, self.k1 / self.eps_o, 0.0) + self.alpha1
+        g1p = np.where(np.abs(xt1) < self.eps_o, self._inner_slope, self.alpha1)
         return ObserverTerms(xt1, sg, g1, g2, g1p)
 
     def derivatives(self, stroke_estimate, rate_estimate, measured_stroke, drive,
@@ -108,11 +114,14 @@ class SlidingObserverLaw:
         dxh2 = -self.a * xh2 + np.asarray(drive, dtype=float) / self.mass - terms.g2
         return dxh1, dxh2
 
-    def step(self, stroke_estimate, rate_estimate, measured_stroke, drive, period):
+    def step(self, stroke_estimate, rate_estimate, measured_stroke, drive, period,
+             terms: ObserverTerms | None = None):
         """One forward-Euler step of Eq. 15 over ``period`` s (note §12).
 
+        ``terms`` may pass this tick's :meth:`terms` to avoid recomputing them.
         Returns the next (x^1 in m, x^2 in m/s).
         """
-        dxh1, dxh2 = self.derivatives(stroke_estimate, rate_estimate, measured_stroke, drive)
+        dxh1, dxh2 = self.derivatives(stroke_estimate, rate_estimate, measured_stroke, drive,
+                                      terms)
         return (np.asarray(stroke_estimate, dtype=float) + period * dxh1,
                 np.asarray(rate_estimate, dtype=float) + period * dxh2)

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stewart_fapc.laws._validate import per_actuator, positive_scalar
-from stewart_fapc.laws.observer import SlidingObserverLaw, sat
+from stewart_fapc.laws.observer import ObserverTerms, SlidingObserverLaw, clip_unit
 
 SMC_FORMS = ("general", "paper")
 
@@ -53,7 +53,7 @@ def saturate_force(u, force_limit):
     u = np.asarray(u, dtype=float)
     if force_limit is None:
         return u.copy()
-    return np.clip(u, -force_limit, force_limit)
+    return np.minimum(np.maximum(u, -force_limit), force_limit)
 
 
 def apply_compensation(nominal_control, perturbation_estimate, force_limit):
@@ -102,15 +102,19 @@ class ObserverSmcLaw:
         return cls(observer, smc.c, smc.K, smc.eps_c, smc.form)
 
     def evaluate(self, stroke_estimate, rate_estimate, measured_stroke,
-                 desired_stroke, desired_rate, desired_acceleration) -> SmcOutput:
-        """mu (N) and s^ (m/s) from x^1, x^2, x_m and the reference (m, m/s, m/s^2)."""
+                 desired_stroke, desired_rate, desired_acceleration,
+                 terms: ObserverTerms | None = None) -> SmcOutput:
+        """mu (N) and s^ (m/s) from x^1, x^2, x_m and the reference (m, m/s, m/s^2).
+
+        ``terms`` may pass the observer's terms of this tick to avoid recomputing them.
+        """
         obs = self.observer
         xh1 = np.asarray(stroke_estimate, dtype=float)
         xh2 = np.asarray(rate_estimate, dtype=float)
         xd = np.asarray(desired_stroke, dtype=float)
         vd = np.asarray(desired_rate, dtype=float)
         ad = np.asarray(desired_acceleration, dtype=float)
-        t = obs.terms(xh1, measured_stroke)
+        t = obs.terms(xh1, measured_stroke) if terms is None else terms
         c = self.c
         if self.form == "general":
             s_hat = (xh2 - t.g1) - vd + c * (xh1 - xd)  # Eq. 25
@@ -119,7 +123,7 @@ class ObserverSmcLaw:
             l1, l2 = obs.k1 / obs.eps_o, obs.k2 / obs.eps_o
             s_hat = xh2 - l1 * t.estimate_error - vd + c * (xh1 - xd)  # Eq. 27
             correction = (l2 + c * l1 - l1 * l1) * t.estimate_error  # Eq. 30 bracket
-        mu = obs.mass * (obs.a * xh2 - self.K * sat(s_hat, self.eps_c) + correction
+        mu = obs.mass * (obs.a * xh2 - self.K * clip_unit(s_hat / self.eps_c) + correction
                          + ad - c * (xh2 - vd))  # corrected Eq. 30
         return SmcOutput(mu, s_hat)
 
@@ -166,5 +170,5 @@ class ConventionalSmcLaw:
         e_dot = vm - np.asarray(desired_rate, dtype=float)
         s = e_dot + self.c * e
         u = self.mass * (np.asarray(desired_acceleration, dtype=float) - self.c * e_dot
-                         - self.K * sat(s, self.eps_c)) + self.damping * vm
+                         - self.K * clip_unit(s / self.eps_c)) + self.damping * vm
         return u, s

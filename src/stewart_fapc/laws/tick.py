@@ -142,7 +142,8 @@ class TickController:
             return require_finite(u_sat, "control force", where)
 
         xh1, xh2, h = self.stroke_estimate, self.rate_estimate, self.period
-        smc = self.smc.evaluate(xh1, xh2, xm, xd, vd, ad)
+        terms = self.observer.terms(xh1, xm)
+        smc = self.smc.evaluate(xh1, xh2, xm, xd, vd, ad, terms)
         n = self.num_actuators
         parts = {}
         basis = None
@@ -150,7 +151,7 @@ class TickController:
             basis = self.fan.basis(xh1, xh2)
             parts["fapc"] = self.fan.output(self.weights, basis)
         if "rpc" in self.parts:
-            parts["rpc"] = rpc_estimate(self.observer, xh1, xm)
+            parts["rpc"] = rpc_estimate(self.observer, xh1, xm, terms)
         if self.tdc is not None:
             parts["tdc"] = self.tdc.estimate(xm, self.tdc_strokes, self.tdc_forces,
                                              self.tdc_nominal)
@@ -158,7 +159,7 @@ class TickController:
         for value in parts.values():
             psi = psi + value
         u_sat, drive = apply_compensation(smc.nominal_control, psi, self.force_limit)
-        estimate_error = xh1 - xm
+        estimate_error = terms.estimate_error
         self.signals = {
             "control_force": u_sat,
             "nominal_control": smc.nominal_control,
@@ -175,7 +176,8 @@ class TickController:
         if self.fan is not None:
             rate_error = xh2 - backward_rate(xm, self.previous_stroke, h)
             self.weights = self.fan.adapt(self.weights, basis, estimate_error, rate_error, h)
-        self.stroke_estimate, self.rate_estimate = self.observer.step(xh1, xh2, xm, drive, h)
+        self.stroke_estimate, self.rate_estimate = self.observer.step(xh1, xh2, xm, drive, h,
+                                                                      terms)
         if self.tdc is not None:
             self.tdc_strokes, self.tdc_forces, self.tdc_nominal = self.tdc.advance(
                 xm, u_sat, smc.nominal_control, self.tdc_strokes, self.tdc_forces,
