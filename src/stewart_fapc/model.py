@@ -238,12 +238,26 @@ def static_leg_forces(pose, scenario: Scenario, include_legs: bool = True, step:
 # --------------------------------------------------------------------------
 
 
+# Significant digits of the numbers in the SDF. Ten keep every configured
+# value (given to at most 9-10 digits) exact and make the text independent of
+# last-bit differences between math libraries (the committed file is compared
+# with the generator's output); |x| < 1e-12 is written as 0.
+SDF_DIGITS = 10
+
+
 def _num(value: float) -> str:
-    """Shortest text that parses back to exactly the same double."""
+    """``value`` as written in the SDF (``SDF_DIGITS`` significant digits)."""
     value = float(value)
     if not math.isfinite(value):
         raise ValueError(f"non-finite number {value} in the SDF")
-    return repr(value + 0.0)  # + 0.0 turns -0.0 into 0.0
+    if abs(value) < 1e-12:
+        return "0"
+    return f"{value:.{SDF_DIGITS}g}"
+
+
+def sdf_value(value) -> np.ndarray:
+    """The number(s) the plant parses from the SDF for ``value`` (rounded as written)."""
+    return np.vectorize(lambda v: float(_num(v)), otypes=[float])(np.asarray(value, dtype=float))
 
 
 def _vec(values) -> str:

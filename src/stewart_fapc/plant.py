@@ -62,7 +62,8 @@ class StewartPlatform:
     stroke_velocity_indices : (6,) int, indices of the stroke rates in the plant velocities v.
     actuation_input_port : the plant's actuation input (6 prismatic forces, N, leg order).
     state_output_port : the plant's state output ([q; v]).
-    home_lengths : (6,) leg lengths at mid-stroke, m.
+    home_lengths : (6,) leg lengths at mid-stroke (zero prismatic position), m; equal to
+        ``kinematics.home_lengths`` to the SDF's 10 significant digits.
     rod_tip_offsets : (6, 3) ball-constraint point on each rod, in the rod frame, m.
     platform_joint_offsets : (6, 3) ball-constraint point on the platform, in {P}, m.
     """
@@ -86,12 +87,13 @@ class StewartPlatform:
         self.state_output_port = plant.get_state_output_port()
         self.num_positions = plant.num_positions()
         self.num_velocities = plant.num_velocities()
-        # Our own record of the constraint points (get_ball_constraint_specs is not bound).
-        self.home_lengths = kinematics.home_lengths(self.geometry)
+        # Our own record of the constraint points (get_ball_constraint_specs is
+        # not bound), as the SDF writes them (model.sdf_value: 10 digits).
+        self.home_lengths = model.sdf_value(kinematics.home_lengths(self.geometry))
         self.rod_tip_offsets = np.column_stack(
             [np.zeros(NUM_LEGS), np.zeros(NUM_LEGS), self.home_lengths]
         )
-        self.platform_joint_offsets = np.asarray(self.geometry.platform_joints, dtype=float)
+        self.platform_joint_offsets = model.sdf_value(self.geometry.platform_joints)
         # Universal joint parent frames in the world (the base is welded at identity).
         default_context = plant.CreateDefaultContext()
         self._X_WF = [j.frame_on_parent().CalcPoseInWorld(default_context) for j in self.universal_joints]
