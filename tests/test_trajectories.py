@@ -114,3 +114,10 @@ def test_fan_ranges_are_the_reference_extremes(cue):
     x, v, _ = cue(np.arange(0, 10.005, 0.01))
     np.testing.assert_allclose(X1, np.max(np.abs(x), axis=0))
     np.testing.assert_allclose(X2, np.max(np.abs(v), axis=0))
+
+
+def test_tick_table_is_exact_at_the_ticks(cue):
+    table = trajectories.TickTable(cue, period=0.01, duration=1.0)
+    for k in (0, 1, 37, 100, 101, 250):  # 250: past the table, falls back
+        for got, want in zip(table(k * 0.01 - 1e-5), cue(k * 0.01)):
+            np.testing.assert_allclose(got, want, atol=1e-15)

@@ -210,12 +210,18 @@ def forward_kinematics(
         if iteration == max_iterations:
             break
         J = _jacobian_batch(q[None], geometry)[0]
-        if np.linalg.cond(J) > max_condition:
+        try:
+            step = np.linalg.solve(J, f)
+        except np.linalg.LinAlgError:
+            step = None
+        # cond(J) (an SVD) only when the step looks suspicious: this runs every tick.
+        if step is None or not np.all(np.isfinite(step)) or (
+                np.max(np.abs(step)) > 1.0 and np.linalg.cond(J) > max_condition):
             raise KinematicsError(
                 f"forward kinematics hit a singular Jacobian (cond {np.linalg.cond(J):.3g}) "
                 f"after {iteration} iterations, residual {residual:.3g} m"
             )
-        q = q - np.linalg.solve(J, f)
+        q = q - step
     raise KinematicsError(
         f"forward kinematics did not converge: residual {residual:.3g} m after "
         f"{max_iterations} iterations"

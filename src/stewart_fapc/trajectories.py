@@ -233,3 +233,27 @@ def write_pose_csv(path, times, offsets) -> None:
     for t, row in zip(np.asarray(times, float), np.asarray(offsets, float)):
         lines.append(",".join(f"{v:.9g}" for v in (t, *row)))
     config.atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+class TickTable:
+    """A reference tabulated on the control ticks t_k = k h (what the controller samples).
+
+    ``table(t)`` returns the row of the tick nearest to t, computed once and
+    vectorised at construction; times past the table fall back to the
+    trajectory itself. Exact at the tick times, so the controller sees the
+    same values as with the trajectory, at a fraction of the cost.
+    """
+
+    def __init__(self, trajectory: PoseTrajectory, period: float, duration: float):
+        self.trajectory = trajectory
+        self.period = float(period)
+        self.times = self.period * np.arange(int(round(duration / self.period)) + 2)
+        self._x, self._v, self._a = trajectory(self.times)
+
+    def __call__(self, t):
+        if np.ndim(t) != 0:
+            return self.trajectory(t)
+        k = int(round(float(t) / self.period))
+        if 0 <= k < len(self.times):
+            return self._x[k], self._v[k], self._a[k]
+        return self.trajectory(k * self.period)

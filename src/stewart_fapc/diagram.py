@@ -1,0 +1,169 @@
+"""The closed loop of the paper's Fig. 10 on the Drake plant, with loggers.
+
+::
+
+    TickReference ──► controller (observer SMC + compensator, or conventional SMC)
+         ▲                  │ u (N, held by CommandHold on [t_k, t_{k+1}))
+         │                  ▼
+    StrokeSensor      ValveDriver (U_A = u / K_sv, DAC) ──► HydraulicActuator (Eq. 5)
+    (LVDT, 10 ms)           ▲ stroke rate                     │ leg forces
+         ▲                  │                                 ▼
+         └──── LegSensor ◄──┴──── Stewart MultibodyPlant (SDF, ball-closed legs, SAP)
+
+The controller blocks come from :func:`stewart_fapc.blocks.controllers.add_controller`
+(timing: :mod:`stewart_fapc.blocks.timing`); swapping the controller or the
+compensator is one scenario field (``controller``, ``compensator``) and
+changes no wiring here.
+
+Every signal is logged once per control tick (at t_k, before that tick's
+updates, so each sample is the value the tick computed with) by a named
+:class:`~stewart_fapc.blocks.timing.TickLogger`; ``ClosedLoop.loggers`` maps
+names to them. See :data:`SIGNALS` for names and units.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+
+from stewart_fapc import config, kinematics, trajectories
+from stewart_fapc.blocks.controllers import ControllerHandles, add_controller
+from stewart_fapc.blocks.perturbation import ActualPerturbation
+from stewart_fapc.blocks.sensors import PoseFromStrokes, StrokeSensor, ValveDriver
+from stewart_fapc.blocks.timing import TickLogger, add_tick_logger
+from stewart_fapc.hydraulics import HydraulicActuator
+from stewart_fapc.plant import (StewartPlatform, add_constraint_gap, add_leg_sensor,
+                                add_stewart_platform, set_platform_pose)
+
+# name: (unit, description). Tick-rate signals logged by the diagram.
+SIGNALS = {
+    "desired_stroke": ("m", "reference x_d"),
+    "desired_rate": ("m/s", "reference x_d'"),
+    "desired_acceleration": ("m/s^2", "reference x_d''"),
+    "true_stroke": ("m", "stroke x of the plant"),
+    "true_rate": ("m/s", "stroke rate x' of the plant"),
+    "measured_stroke": ("m", "LVDT stroke x_m (noise, quantisation)"),
+    "stroke_estimate": ("m", "observer x^1"),
+    "rate_estimate": ("m/s", "observer x^2"),
+    "estimate_error": ("m", "x^1 - x_m (what the observer sees)"),
+    "sliding_surface": ("m/s", "s^ (observer SMC) or s (conventional SMC)"),
+    "nominal_control": ("N", "mu, Eq. 30"),
+    "observer_drive": ("N", "mu_eff = u_sat + Psi^, drives the observer"),
+    "perturbation_estimate": ("N", "Psi^ of the whole compensator"),
+    "fapc_estimate": ("N", "Psi^ of the FAPC part"),
+    "rpc_estimate": ("N", "Psi^ of the RPC part"),
+    "tdc_estimate": ("N", "Psi^ of the TDC"),
+    "weights": ("N", "FAN weights theta (6 x 9, row-major per actuator)"),
+    "control_force": ("N", "u = mu - Psi^, saturated"),
+    "valve_command": ("V", "U_A after the DAC (held)"),
+    "actuator_force": ("N", "prismatic force K_sv sat(U_A) - C_A x' - friction"),
+    "actual_perturbation": ("N", "Psi = M_n x'' + C_n x' - u over the last plant step"),
+    "platform_pose": ("m, rad", "true pose [u v w alpha beta gamma]"),
+    "measured_pose": ("m, rad", "pose by forward kinematics of x_m"),
+    "constraint_gap": ("m", "ball-constraint gap per leg"),
+}
+
+
+@dataclass
+class ClosedLoop:
+    """What :func:`build_closed_loop` made. The caller owns the ``Simulator``."""
+
+    diagram: object
+    scenario: config.Scenario
+    platform: StewartPlatform
+    controller: ControllerHandles
+    trajectory: trajectories.PoseTrajectory
+    loggers: dict[str, TickLogger] = field(default_factory=dict)
+    systems: dict[str, object] = field(default_factory=dict)
+
+    def set_initial_state(self, root_context, pose=None) -> None:
+        """Platform at rest at ``pose`` (default: the reference at t = 0, home),
+        every controller state from the initial measured stroke (note §14.16)."""
+        if pose is None:
+            pose, _, _ = self.trajectory.pose(0.0)
+        plant_context = self.platform.plant.GetMyMutableContextFromRoot(root_context)
+        set_platform_pose(self.platform, plant_context, pose)
+        stroke = kinematics.strokes(pose, self.scenario.geometry)
+        self.controller.set_initial_state(root_context, stroke)
+        perturbation = self.systems["actual_perturbation"]
+        perturbation.set_initial_state(perturbation.GetMyMutableContextFromRoot(root_context))
+
+
+def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
+                      log_plant_acceleration: bool = False) -> ClosedLoop:
+    """Build the closed-loop diagram of ``scenario`` (validated first).
+
+    ``log_plant_acceleration`` adds a logger ``plant_acceleration`` of the
+    plant's generalised accelerations (for checking ``actual_perturbation``).
+
+    The reference is checked against the stroke limits over ``duration``
+    (default ``scenario.duration``) before anything is built: a reference
+    that leaves them raises :class:`~stewart_fapc.kinematics.KinematicsError`
+    naming the time and the leg.
+    """
+    config.validate_scenario(scenario)
+    duration = scenario.duration if duration is None else float(duration)
+    trajectory = trajectories.make_reference(scenario)
+    trajectories.validate_reference(trajectory, duration, step=min(scenario.plant.time_step, 1e-3))
+    control = scenario.control
+    h = control.period
+    fan = control.fan
+    X1, X2 = trajectories.fan_ranges(trajectory, duration, step=h)
+    fan_ranges = (X1 if fan.stroke_range is None else fan.stroke_range,
+                  X2 if fan.rate_range is None else fan.rate_range)
+    force_limit = scenario.actuator.spool_constant * scenario.actuator.valve_limit
+
+    builder = DiagramBuilder()
+    platform = add_stewart_platform(builder, scenario)
+    legs = add_leg_sensor(builder, platform)
+    gap = add_constraint_gap(builder, platform)
+    actuator = builder.AddNamedSystem("hydraulic_actuator", HydraulicActuator(scenario.actuator))
+    lvdt = builder.AddNamedSystem("stroke_sensor", StrokeSensor(scenario.sensors, h))
+    dac = builder.AddNamedSystem("valve_driver", ValveDriver(scenario.actuator.spool_constant,
+                                                             scenario.sensors.dac_resolution))
+    perturbation = builder.AddNamedSystem("actual_perturbation", ActualPerturbation(
+        control.nominal.mass, control.nominal.damping, scenario.actuator.spool_constant,
+        scenario.actuator.valve_limit, scenario.plant.time_step))
+    pose_monitor = builder.AddNamedSystem("pose_from_strokes", PoseFromStrokes(scenario.geometry))
+    handles = add_controller(builder, control, scenario.controller, scenario.compensator,
+                             force_limit=force_limit, fan_ranges=fan_ranges,
+                             reference=trajectories.TickTable(trajectory, h, duration))
+
+    builder.Connect(legs.GetOutputPort("stroke"), lvdt.GetInputPort("true_stroke"))
+    builder.Connect(lvdt.GetOutputPort("measured_stroke"), handles.measured_stroke)
+    builder.Connect(lvdt.GetOutputPort("measured_stroke"), pose_monitor.GetInputPort("measured_stroke"))
+    builder.Connect(handles.command, dac.GetInputPort("control_force"))
+    builder.Connect(dac.GetOutputPort("valve_command"), actuator.GetInputPort("valve_command"))
+    builder.Connect(legs.GetOutputPort("stroke_rate"), actuator.GetInputPort("stroke_rate"))
+    builder.Connect(actuator.GetOutputPort("actuator_force"), platform.actuation_input_port)
+    builder.Connect(legs.GetOutputPort("stroke_rate"), perturbation.GetInputPort("stroke_rate"))
+    builder.Connect(dac.GetOutputPort("valve_command"), perturbation.GetInputPort("valve_command"))
+
+    ports = {
+        "true_stroke": legs.GetOutputPort("stroke"),
+        "true_rate": legs.GetOutputPort("stroke_rate"),
+        "measured_stroke": lvdt.GetOutputPort("measured_stroke"),
+        "valve_command": dac.GetOutputPort("valve_command"),
+        "actuator_force": actuator.GetOutputPort("actuator_force"),
+        "actual_perturbation": perturbation.GetOutputPort("perturbation"),
+        "measured_pose": pose_monitor.GetOutputPort("measured_pose"),
+        "constraint_gap": gap.GetOutputPort("constraint_gap"),
+        "plant_state": platform.state_output_port,
+    }
+    source = handles.reference_source
+    for name in ("desired_stroke", "desired_rate", "desired_acceleration"):
+        ports[name] = source.GetOutputPort(name)
+    ports.update(handles.signals)
+    if log_plant_acceleration:
+        ports["plant_acceleration"] = platform.plant.get_generalized_acceleration_output_port()
+    loggers = {name: add_tick_logger(builder, port, f"log_{name}", h)
+               for name, port in ports.items()}
+    diagram = builder.Build()
+    diagram.set_name(f"stewart_fapc[{scenario.controller}, {scenario.compensator}]")
+    return ClosedLoop(diagram=diagram, scenario=scenario, platform=platform, controller=handles,
+                      trajectory=trajectory, loggers=loggers,
+                      systems={"actuator": actuator, "leg_sensor": legs, "stroke_sensor": lvdt,
+                               "valve_driver": dac, "actual_perturbation": perturbation,
+                               "pose_from_strokes": pose_monitor, "constraint_gap": gap})
