@@ -90,14 +90,15 @@ def ablate(scenario: config.Scenario, presets=None, jobs: int = 1, progress: boo
     return run_variants(scenarios, jobs=jobs, progress=progress, keep_results=keep_results)
 
 
-def write_table(rows: list[dict], out_dir) -> dict[str, Path]:
-    """``ablation.json`` and ``ablation.csv`` (atomic)."""
+def write_table(rows: list[dict], out_dir, extra_keys: tuple = ()) -> dict[str, Path]:
+    """``ablation.json`` and ``ablation.csv`` (atomic); ``extra_keys`` lead each row."""
     out = Path(out_dir)
-    safe = [json_safe({k: row[k] for k in ROW_KEYS}) for row in rows]
+    keys = tuple(extra_keys) + ROW_KEYS
+    safe = [json_safe({k: row[k] for k in keys}) for row in rows]
     json_path, csv_path = out / "ablation.json", out / "ablation.csv"
     config.atomic_write_text(json_path, json.dumps(safe, indent=2, allow_nan=False) + "\n")
     text = io.StringIO()
-    writer = csv.DictWriter(text, fieldnames=ROW_KEYS)
+    writer = csv.DictWriter(text, fieldnames=keys)
     writer.writeheader()
     for row in safe:
         writer.writerow({k: ("" if v is None else v) for k, v in row.items()})

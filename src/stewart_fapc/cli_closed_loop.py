@@ -1,0 +1,131 @@
+"""CLI commands of the closed loop: ``simulate``, ``ablate``, ``reproduce``.
+
+Registered on the ``stewart-fapc`` group by :mod:`stewart_fapc.cli`.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import click
+
+from stewart_fapc.cli import main
+
+SCENARIO_HELP = ("scenario YAML, or a shipped name: default (= simulation), experiment-like "
+                 "[default: default]")
+
+
+def _fail(error: Exception) -> None:
+    click.echo(f"error: {error}", err=True)
+    sys.exit(2)
+
+
+def _load(scenario_path, controller=None, compensator=None, preset=None, duration=None):
+    from stewart_fapc import ablation, config
+
+    scenario = config.load_scenario(scenario_path)
+    if duration is not None:
+        scenario.duration = float(duration)
+    return ablation.variant_scenario(scenario, controller or scenario.controller,
+                                     compensator or scenario.compensator, preset)
+
+
+# Kept literal so that --help needs no Drake import; a test checks them against config.
+CONTROLLERS = ("observer-smc", "conventional-smc")
+COMPENSATORS = ("none", "fapc", "rpc", "fapc+rpc", "tdc", "tdc-literal")
+
+
+@main.command("simulate")
+@click.option("--scenario", "scenario_path", default=None, help=SCENARIO_HELP)
+@click.option("--controller", type=click.Choice(CONTROLLERS), default=None,
+              help="override the scenario's controller")
+@click.option("--compensator", type=click.Choice(COMPENSATORS), default=None,
+              help="override the scenario's compensator")
+@click.option("--preset", default=None, help="controller preset: default, paper or a YAML path")
+@click.option("--duration", type=float, default=10.0, show_default=True, help="simulated time, s")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False),
+              help="output folder")
+@click.option("--no-figures", is_flag=True, help="skip the PNG figures")
+def simulate_command(scenario_path, controller, compensator, preset, duration, out_dir, no_figures):
+    """Simulate one closed loop; write metrics.json, signals.npz/.csv, scenario.yaml, figures."""
+    from stewart_fapc import config, kinematics, trajectories
+    from stewart_fapc.simulation import SimulationError, simulate
+
+    try:
+        scenario = _load(scenario_path, controller, compensator, preset, duration)
+        result = simulate(scenario)
+    except (config.ConfigError, kinematics.KinematicsError, trajectories.ReferenceError,
+            SimulationError) as error:
+        _fail(error)
+    paths = result.save(out_dir)
+    if not no_figures:
+        from stewart_fapc import plots
+
+        plots.save_figure(plots.error_figure(result), os.path.join(out_dir, "errors.png"))
+        plots.save_figure(plots.control_figure([result]), os.path.join(out_dir, "control.png"))
+        if "stroke_estimate_error" in result:
+            plots.save_figure(plots.estimate_error_figure(result),
+                              os.path.join(out_dir, "estimate_errors.png"))
+        if scenario.compensator != "none" and scenario.controller == "observer-smc":
+            plots.save_figure(plots.perturbation_comparison_figure([result]),
+                              os.path.join(out_dir, "perturbation.png"))
+    m = result.metrics
+    click.echo(f"{scenario.controller} + {scenario.compensator} ({scenario.preset}), "
+               f"{scenario.duration:g} s: peak |e| {m['max_peak_error_mm']:.3f} mm, settled RMS "
+               f"{m['mean_settled_rms_error_mm']:.3f} mm, chattering {m['mean_chattering_N']:.1f} N, "
+               f"real-time factor {m['real_time_factor']:.2f}")
+    click.echo(f"wrote {', '.join(str(p) for p in paths.values())}")
+
+
+@main.command("ablate")
+@click.option("--scenario", "scenario_path", default=None, help=SCENARIO_HELP)
+@click.option("--preset", "presets", multiple=True,
+              help="preset(s) to run (repeatable) [default: the scenario's]")
+@click.option("--duration", type=float, default=10.0, show_default=True, help="simulated time, s")
+@click.option("--jobs", type=int, default=None,
+              help="parallel processes [default: the machine's cores]; 1 runs in-process")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False))
+def ablate_command(scenario_path, presets, duration, jobs, out_dir):
+    """Every controller/compensator variant on one scenario: ablation.json/.csv and a figure."""
+    from stewart_fapc import ablation, config, kinematics, plots, trajectories
+
+    try:
+        scenario = _load(scenario_path, duration=duration)
+        jobs = jobs or os.cpu_count() or 1
+        if jobs < 1:
+            raise config.ConfigError(f"--jobs: must be >= 1, got {jobs}")
+        rows, _ = ablation.ablate(scenario, presets=presets or None, jobs=jobs)
+    except (config.ConfigError, kinematics.KinematicsError, trajectories.ReferenceError) as error:
+        _fail(error)
+    paths = ablation.write_table(rows, out_dir)
+    plots.save_figure(plots.ablation_figure(rows), os.path.join(out_dir, "ablation.png"))
+    for row in rows:
+        click.echo(f"{row['controller']:>17} {row['compensator']:>12} {row['preset']:>8}: peak "
+                   f"{row['max_peak_error_mm']:8.3f} mm, settled RMS "
+                   f"{row['mean_settled_rms_error_mm']:8.3f} mm, chattering "
+                   f"{row['mean_chattering_N']:9.1f} N")
+    click.echo(f"wrote {paths['json']}, {paths['csv']}")
+
+
+@main.command("reproduce")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False))
+@click.option("--duration", type=float, default=10.0, show_default=True, help="simulated time, s")
+@click.option("--jobs", type=int, default=None, help="parallel processes [default: cores]")
+@click.option("--scenario", "scenarios", multiple=True,
+              help="scenario(s) [default: simulation and experiment-like]")
+@click.option("--preset", "presets", multiple=True, help="preset(s) [default: default and paper]")
+def reproduce_command(out_dir, duration, jobs, scenarios, presets):
+    """The paper's Figs. 11-28 analogues and claims.md, for both presets and both scenarios."""
+    from stewart_fapc import config, reproduction
+
+    try:
+        summary = reproduction.reproduce(
+            out_dir, duration=duration, jobs=jobs or os.cpu_count() or 1,
+            scenarios=scenarios or reproduction.SCENARIOS, presets=presets or reproduction.PRESETS)
+    except config.ConfigError as error:
+        _fail(error)
+    for (scenario, preset), claims in summary["claims"].items():
+        held = sum(c.holds is True for c in claims)
+        click.echo(f"{scenario} / {preset}: {held} of {len(claims)} claims hold")
+    click.echo(f"wrote {os.path.join(out_dir, 'claims.md')} and figures in {out_dir}")
