@@ -5,7 +5,12 @@ import pytest
 from pydrake.systems.framework import DiagramBuilder
 
 from stewart_fapc import config
-from stewart_fapc.blocks.controllers import ConventionalSmc, ObserverSmc, add_controller
+from stewart_fapc.blocks.controllers import (
+    ConventionalSmc,
+    DigitalController,
+    ObserverSmc,
+    add_controller,
+)
 from stewart_fapc.laws.observer import SlidingObserverLaw
 from stewart_fapc.laws.smc import ConventionalSmcLaw, ObserverSmcLaw
 from stewart_fapc.laws.tick import COMBINATIONS
@@ -103,3 +108,41 @@ def test_add_controller_rejects_bad_combinations(params):
         add_controller(DiagramBuilder(), params, "conventional-smc", "tdc")
     with pytest.raises(ValueError, match="stroke_range"):
         add_controller(DiagramBuilder(), params, "observer-smc", "fapc")
+
+
+@pytest.mark.parametrize("controller, compensator", COMBINATIONS)
+def test_fused_controller_has_the_same_handles(params, controller, compensator):
+    handles = {}
+    for fused in (False, True):
+        builder = DiagramBuilder()
+        handles[fused] = add_controller(builder, params, controller, compensator,
+                                        fan_ranges=FAN_RANGES, fused=fused)
+    assert set(handles[True].signals) == set(handles[False].signals)
+    for name, port in handles[True].signals.items():
+        assert port.size() == handles[False].signals[name].size(), name
+    assert handles[True].hold is None and handles[False].hold is not None
+
+
+def test_fused_controller_tick_zero_and_errors(params):
+    dut = DigitalController(params, "observer-smc", "rpc", initial_stroke=np.full(6, 0.01))
+    assert [dut.get_input_port(i).get_name() for i in range(4)] == [
+        "measured_stroke", "desired_stroke", "desired_rate", "desired_acceleration"]
+    context = dut.CreateDefaultContext()
+    dut.GetInputPort("measured_stroke").FixValue(context, np.full(6, 0.01))
+    for name, value in REFERENCE.items():
+        dut.GetInputPort(name).FixValue(context, value)
+    updated = dut.EvalUniquePeriodicDiscreteUpdate(context).get_vector().value()
+    law = ObserverSmcLaw.from_params(
+        SlidingObserverLaw.from_params(params.nominal, params.observer), params.smc)
+    mu = law.evaluate(np.full(6, 0.01), np.zeros(6), np.full(6, 0.01),
+                      *REFERENCE.values()).nominal_control
+    context.SetDiscreteState(updated)
+    # Tick 0 from rest with x~1 = 0: Psi^_RPC = 0, so u = mu, held on the output.
+    np.testing.assert_allclose(dut.GetOutputPort("control_force").Eval(context), mu)
+    bad = np.full(6, 0.01)
+    bad[0] = np.nan
+    dut.GetInputPort("measured_stroke").FixValue(context, bad)
+    with pytest.raises(RuntimeError, match="measured_stroke' of actuator 1"):
+        dut.EvalUniquePeriodicDiscreteUpdate(context)
+    with pytest.raises(ValueError, match="lead"):
+        DigitalController(params, "observer-smc", "none", lead=0.006)

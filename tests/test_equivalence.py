@@ -2,7 +2,7 @@
 
 A small diagram of the LeafSystems (add_controller + CommandHold + TickReference)
 around the ZOH-exact NominalActuatorPlant, against laws.tick.run_reference, for
-every controller/compensator combination. The six actuators use the six Table 1
+every controller/compensator combination; the same with the fused DigitalController. The six actuators use the six Table 1
 rows for the controller's nominal model, and a true plant that differs from it
 (M = 1.15 M_n, C = 0.9 C_n, a load and a time-varying disturbance), so every
 compensator has work to do; a force limit that binds in the transient checks
@@ -33,7 +33,7 @@ def disturbance(t):
     return -800.0 + 200.0 * np.sin(3.0 * t + np.arange(6))
 
 
-def run_both(params, controller, compensator):
+def run_both(params, controller, compensator, fused=False):
     mass = 1.15 * np.array(params.nominal.mass)
     damping = 0.9 * np.array(params.nominal.damping)
     kwargs = dict(disturbance=disturbance, initial_stroke=np.linspace(0.0, 0.005, 6),
@@ -42,14 +42,15 @@ def run_both(params, controller, compensator):
     expected = run_reference(params, controller, compensator, reference, NUM_TICKS, mass,
                              damping, **kwargs)
     loop = build_nominal_loop(params, controller, compensator, reference, mass, damping,
-                              **kwargs)
+                              fused=fused, **kwargs)
     return loop.simulate(NUM_TICKS), expected
 
 
+@pytest.mark.parametrize("fused", [False, True], ids=["blocks", "fused"])
 @pytest.mark.parametrize("controller, compensator", COMBINATIONS)
-def test_diagram_matches_per_tick_reference(controller, compensator):
+def test_diagram_matches_per_tick_reference(controller, compensator, fused):
     params = config.load_preset("default")
-    got, expected = run_both(params, controller, compensator)
+    got, expected = run_both(params, controller, compensator, fused)
     np.testing.assert_allclose(got["time"], np.arange(NUM_TICKS) * params.period, rtol=0,
                                atol=1e-12)
     compared = set(got) - {"time"}

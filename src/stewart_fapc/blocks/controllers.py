@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem, ValueProducer
 from pydrake.systems.primitives import PassThrough
@@ -43,7 +44,7 @@ from stewart_fapc.laws.smc import (
     force_limits,
     saturate_force,
 )
-from stewart_fapc.laws.tick import check_combination
+from stewart_fapc.laws.tick import TickController, check_combination
 
 REFERENCE_INPUTS = ("desired_stroke", "desired_rate", "desired_acceleration")
 
@@ -158,6 +159,94 @@ class ConventionalSmc(LeafSystem):
             finite_input(self, self._inputs["measured_stroke"], context))
 
 
+class DigitalController(LeafSystem):
+    """The whole per-tick algorithm in ONE LeafSystem: a fast alternative to the block chain.
+
+    Runs :class:`stewart_fapc.laws.tick.TickController` (the note-§12 reference) in one
+    discrete update per tick at t_k - 2 lead (periodic, offset h - 2 lead) and once at
+    initialization (tick 0), and HOLDS its results until the next tick. The plant sees
+    the same timing as with the block chain and its
+    :class:`~stewart_fapc.blocks.timing.CommandHold`: u[k] is computed from x_m(t_k)
+    (unchanged on [t_k - 2 lead, t_k] for plant steps > 2 lead) and the tick-k
+    reference (h round(t / h) is tick k there), and applied on [t_k, t_{k+1}).
+    Why 2 lead and not lead: Drake handles the publish events of a time t before the
+    discrete updates of t, so a :class:`~stewart_fapc.blocks.timing.TickLogger`
+    (publishing at t_k - lead) records tick k's held values only if the tick ran
+    earlier. One Python event per tick instead of a chain of five blocks evaluated
+    twice: measured 1.5-1.9x less CPU per tick than the chain (0.44 vs 0.85 ms for
+    FAPC+RPC with the nominal plant on the development machine), with identical
+    numbers (tests/test_equivalence.py).
+
+    Discrete state (one group): [controller states (TickController.get_state());
+    held signals in the order of ``signal_names``].
+
+    Ports (size 6 unless noted):
+        input  ``measured_stroke``: x_m, m.
+        input  ``desired_stroke`` / ``desired_rate`` / ``desired_acceleration``: m, m/s, m/s^2.
+        outputs (held tick-k values): ``control_force`` (u[k], N), and for the
+        observer SMC ``nominal_control`` (N), ``perturbation_estimate`` (N),
+        ``sliding_surface`` (m/s), ``observer_drive`` (N), ``stroke_estimate`` (m),
+        ``rate_estimate`` (m/s), ``estimate_error`` (m), the parts' ``*_estimate``
+        (N) and, with the FAPC, ``weights`` (54, N); for the conventional SMC
+        ``control_force`` and ``sliding_surface``.
+
+    Args: as :func:`add_controller`.
+    """
+
+    def __init__(self, params, controller="observer-smc", compensator="fapc+rpc",
+                 force_limit=None, fan_ranges=None, lead=DEFAULT_LEAD, initial_stroke=None):
+        super().__init__()
+        self.controller = TickController(params, controller, compensator, force_limit,
+                                         fan_ranges)
+        self.period = self.controller.period
+        if not 0.0 < 2.0 * lead < self.period:
+            raise ValueError(f"lead: must be in (0, {self.period / 2}) s, got {lead}")
+        self.lead = float(lead)
+        n = self.num_actuators = self.controller.num_actuators
+        self._inputs = {name: self.DeclareVectorInputPort(name=name, size=n)
+                        for name in ("measured_stroke",) + REFERENCE_INPUTS}
+        self.signal_sizes = self.controller.signal_sizes()
+        self.signal_names = tuple(self.signal_sizes)
+        self._state_size = self.controller.get_state().size
+        self._state = self.DeclareDiscreteState(self._initial_vector(initial_stroke))
+        self.DeclareInitializationDiscreteUpdateEvent(update=self._run_tick)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self.period, offset_sec=self.period - 2.0 * self.lead,
+            update=self._run_tick)
+        offset = self._state_size
+        for name, size in self.signal_sizes.items():
+            self.DeclareVectorOutputPort(
+                name=name, size=size, prerequisites_of_calc={self.xd_ticket()},
+                calc=lambda context, out, start=offset, stop=offset + size: out.SetFromVector(
+                    context.get_discrete_state_vector().value()[start:stop]))
+            offset += size
+
+    def _initial_vector(self, stroke):
+        self.controller.reset(initial_stroke_vector(stroke, self.num_actuators))
+        return np.concatenate([self.controller.get_state(),
+                               np.zeros(sum(self.signal_sizes.values()))])
+
+    def set_initial_state(self, context, measured_stroke=None) -> None:
+        """Initial states from x_m(0) (default 0), at rest, in ``context`` (own or root), m."""
+        own_context(self, context).SetDiscreteState(self._initial_vector(measured_stroke))
+
+    def _run_tick(self, context, discrete_state):
+        values = {name: finite_input(self, port, context) for name, port in self._inputs.items()}
+        state = context.get_discrete_state_vector().value()
+        controller = self.controller
+        controller.set_state(state[:self._state_size])
+        controller.tick = int(round(context.get_time() / self.period))
+        try:
+            controller.step(values["measured_stroke"], values["desired_stroke"],
+                            values["desired_rate"], values["desired_acceleration"])
+        except ValueError as error:
+            raise RuntimeError(f"{self.get_name()}: {error}") from error
+        signals = controller.signals
+        discrete_state.get_mutable_vector().SetFromVector(np.concatenate(
+            [controller.get_state()] + [np.asarray(signals[name], dtype=float).reshape(-1)
+                                        for name in self.signal_names]))
+
+
 @dataclass
 class ControllerHandles:
     """What :func:`add_controller` added: ports to wire and systems to log.
@@ -180,9 +269,9 @@ class ControllerHandles:
     desired_stroke: object  # InputPort
     desired_rate: object  # InputPort
     desired_acceleration: object  # InputPort
-    command: object  # OutputPort of the hold
-    smc: object  # ObserverSmc or ConventionalSmc
-    hold: CommandHold
+    command: object  # OutputPort of the hold (or of the DigitalController)
+    smc: object  # ObserverSmc, ConventionalSmc or (fused) DigitalController
+    hold: CommandHold | None
     observer: SlidingStateObserver | None = None
     compensator_system: object | None = None
     reference_source: TickReference | None = None
@@ -201,7 +290,7 @@ class ControllerHandles:
 
 def add_controller(builder, control_params, controller="observer-smc", compensator="fapc+rpc",
                    force_limit=None, fan_ranges=None, *, reference=None, lead=DEFAULT_LEAD,
-                   initial_stroke=None, name="controller") -> ControllerHandles:
+                   initial_stroke=None, name="controller", fused=False) -> ControllerHandles:
     """Add a complete digital controller to ``builder``.
 
     Args:
@@ -218,6 +307,8 @@ def add_controller(builder, control_params, controller="observer-smc", compensat
         lead: the hold samples at t_k - lead, s (< any plant step).
         initial_stroke: x_m(0) for the default states, m.
         name: prefix of the added systems' names.
+        fused: add one :class:`DigitalController` instead of the block chain (same
+            timing, same numbers, same handles and signal names; about 2x cheaper).
 
     Returns:
         :class:`ControllerHandles`.
@@ -225,6 +316,10 @@ def add_controller(builder, control_params, controller="observer-smc", compensat
     check_combination(controller, compensator)
     period = float(control_params.period)
     n = len(control_params.nominal.mass)
+    if fused:
+        return _add_fused_controller(builder, control_params, controller, compensator,
+                                     force_limit, fan_ranges, reference, lead, initial_stroke,
+                                     name)
     measured = builder.AddNamedSystem(f"{name}_measured_stroke", PassThrough(n))
     hold = builder.AddNamedSystem(f"{name}_hold", CommandHold(period, lead, n))
     signals = {}
@@ -285,4 +380,27 @@ def add_controller(builder, control_params, controller="observer-smc", compensat
         compensator_system=compensator_system, reference_source=source, signals=signals)
 
 
-__all__ = ["ObserverSmc", "ConventionalSmc", "ControllerHandles", "add_controller"]
+def _add_fused_controller(builder, params, controller, compensator, force_limit, fan_ranges,
+                          reference, lead, initial_stroke, name) -> ControllerHandles:
+    block = builder.AddNamedSystem(f"{name}_digital_controller", DigitalController(
+        params, controller, compensator, force_limit, fan_ranges, lead, initial_stroke))
+    source = None
+    if reference is not None:
+        source = builder.AddNamedSystem(f"{name}_reference",
+                                        TickReference(reference, block.period,
+                                                      block.num_actuators))
+        for port in REFERENCE_INPUTS:
+            builder.Connect(source.GetOutputPort(port), block.GetInputPort(port))
+    return ControllerHandles(
+        controller=controller, compensator=compensator, period=block.period,
+        measured_stroke=block.GetInputPort("measured_stroke"),
+        desired_stroke=block.GetInputPort("desired_stroke"),
+        desired_rate=block.GetInputPort("desired_rate"),
+        desired_acceleration=block.GetInputPort("desired_acceleration"),
+        command=block.GetOutputPort("control_force"), smc=block, hold=None,
+        reference_source=source,
+        signals={key: block.GetOutputPort(key) for key in block.signal_names})
+
+
+__all__ = ["DigitalController", "ObserverSmc", "ConventionalSmc", "ControllerHandles",
+           "add_controller"]

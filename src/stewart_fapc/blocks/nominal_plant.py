@@ -125,11 +125,12 @@ class NominalLoop:
 
 def build_nominal_loop(control_params, controller, compensator, reference, plant_mass,
                        plant_damping, disturbance=None, initial_stroke=None, force_limit=None,
-                       fan_ranges=None, lead=None) -> NominalLoop:
+                       fan_ranges=None, lead=None, fused=False) -> NominalLoop:
     """Diagram of :func:`~stewart_fapc.blocks.controllers.add_controller` around a
     :class:`NominalActuatorPlant` at the control period, with tick loggers.
 
-    Arguments as :func:`stewart_fapc.laws.tick.run_reference` (SI units).
+    Arguments as :func:`stewart_fapc.laws.tick.run_reference` (SI units); ``fused``
+    as :func:`~stewart_fapc.blocks.controllers.add_controller`.
     """
     from pydrake.systems.framework import DiagramBuilder
 
@@ -143,7 +144,7 @@ def build_nominal_loop(control_params, controller, compensator, reference, plant
         plant_mass, plant_damping, period, disturbance, initial_stroke))
     handles = add_controller(builder, control_params, controller, compensator, force_limit,
                              fan_ranges, reference=reference, lead=lead,
-                             initial_stroke=initial_stroke)
+                             initial_stroke=initial_stroke, fused=fused)
     builder.Connect(plant.GetOutputPort("stroke"), handles.measured_stroke)
     builder.Connect(handles.command, plant.GetInputPort("actuator_force"))
     loggers = {}

@@ -28,6 +28,12 @@ updates on the PRE-update context, so:
   so that the chain sees the tick-k reference at t_k - lead and at t_k.
 * :class:`TickLogger` records its input at t_k - lead (periodic publish, offset
   h - lead) and at initialization (tick 0), stamped with the tick time k h.
+  Drake handles the publish events of a time t BEFORE the discrete updates of t
+  (checked on drake 1.51.1), so the logger sees the same pre-update context as the
+  hold: the tick-k chain values. (Initialization publishes run after the
+  initialization updates.) A block that holds tick-k values from an update must
+  therefore update before t_k - lead, as
+  :class:`~stewart_fapc.blocks.controllers.DigitalController` does at t_k - 2 lead.
 """
 
 from __future__ import annotations

@@ -126,6 +126,57 @@ class TickController:
         self.tick = 0
         self.signals = {}
 
+    # -- state as one vector (for a fused Drake block; layout fixed per combination) --
+
+    def _state_parts(self):
+        parts = [("stroke_estimate", self.stroke_estimate.shape),
+                 ("rate_estimate", self.rate_estimate.shape),
+                 ("previous_stroke", self.previous_stroke.shape)]
+        if self.fan is not None:
+            parts.append(("weights", self.weights.shape))
+        if self.tdc is not None:
+            parts += [("tdc_strokes", self.tdc_strokes.shape),
+                      ("tdc_forces", self.tdc_forces.shape),
+                      ("tdc_nominal", self.tdc_nominal.shape)]
+        return parts
+
+    def get_state(self) -> np.ndarray:
+        """Every state of the controller as one vector (x^1, x^2, x_m[k-1], theta, histories)."""
+        return np.concatenate([np.asarray(getattr(self, name), dtype=float).reshape(-1)
+                               for name, _ in self._state_parts()])
+
+    def set_state(self, vector) -> None:
+        """Inverse of :meth:`get_state`."""
+        vector = np.asarray(vector, dtype=float)
+        layout = getattr(self, "_state_layout", None)
+        if layout is None:
+            layout, offset = [], 0
+            for name, shape in self._state_parts():
+                size = int(np.prod(shape))
+                layout.append((name, offset, offset + size, shape))
+                offset += size
+            self._state_layout = layout
+        if layout[-1][2] != vector.size:
+            raise ValueError(f"controller state: expected {layout[-1][2]} values, "
+                             f"got {vector.size}")
+        for name, start, stop, shape in layout:
+            setattr(self, name, vector[start:stop].reshape(shape).copy())
+
+    def signal_sizes(self) -> dict:
+        """Name -> size of every entry of :attr:`signals` after a step, in a fixed order."""
+        n = self.num_actuators
+        if self.controller == "conventional-smc":
+            return {"control_force": n, "sliding_surface": n}
+        sizes = {name: n for name in ("control_force", "nominal_control",
+                                      "perturbation_estimate", "sliding_surface",
+                                      "observer_drive", "stroke_estimate", "rate_estimate",
+                                      "estimate_error")}
+        if self.fan is not None:
+            sizes["weights"] = n * NUM_RULES
+        for part in self.parts:
+            sizes[("tdc" if part.startswith("tdc") else part) + "_estimate"] = n
+        return sizes
+
     def step(self, measured_stroke, desired_stroke, desired_rate, desired_acceleration):
         """Run tick k: returns the force u[k] (N) to hold on [t_k, t_{k+1})."""
         where = f"at tick {self.tick} (t = {self.tick * self.period:.6g} s)"
