@@ -2,8 +2,9 @@
 
 A small diagram of the LeafSystems (add_controller + CommandHold + TickReference)
 around the ZOH-exact NominalActuatorPlant, against laws.tick.run_reference, for
-every controller/compensator combination; the same with the fused DigitalController. The six actuators use the six Table 1
-rows for the controller's nominal model, and a true plant that differs from it
+every controller/compensator combination, and the same with the fused
+DigitalController. The six actuators use the six Table 1 rows for the
+controller's nominal model, and a true plant that differs from it
 (M = 1.15 M_n, C = 0.9 C_n, a load and a time-varying disturbance), so every
 compensator has work to do; a force limit that binds in the transient checks
 that the observer is driven by the applied command.
