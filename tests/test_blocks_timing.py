@@ -116,3 +116,23 @@ def test_tick_logger_records_each_tick_and_resets():
 def test_tick_logger_before_a_simulation():
     with pytest.raises(RuntimeError, match="nothing logged"):
         TickLogger(6, H).data()
+
+
+def test_no_tick_is_lost_next_to_a_1ms_plant():
+    """Drake can drop a publish whose time coincides, within rounding, with another
+    event (cf. RobotLocomotion/drake#10443; seen here with lead = 2 ms and a 1 ms
+    plant). The default lead (1e-5 s) is off the plant grid: 500 ticks, 500 samples."""
+    builder = DiagramBuilder()
+    reference = builder.AddSystem(TickReference(tick_index_reference, H))
+    hold = builder.AddSystem(CommandHold(H))
+    plant = builder.AddSystem(StepRecorder(0.001))
+    builder.Connect(reference.GetOutputPort("desired_stroke"), hold.get_input_port())
+    builder.Connect(hold.get_output_port(), plant.input)
+    logger = add_tick_logger(builder, hold.get_output_port(), "held", H)
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(5.0 - 0.5 * H)
+    log = logger.FindLog(simulator.get_context())
+    np.testing.assert_allclose(np.diff(log.sample_times()), H, rtol=1e-9)
+    assert log.num_samples() == 500
+    # Recorded at t_k - lead, before the hold's update of t_k - lead: u[k-1] is held then.
+    np.testing.assert_allclose(log.data()[0, 1:], np.arange(499))

@@ -34,7 +34,7 @@ def disturbance(t):
     return -800.0 + 200.0 * np.sin(3.0 * t + np.arange(6))
 
 
-def run_both(params, controller, compensator, fused=False):
+def run_both(params, controller, compensator, fused=False, plant_period=None):
     mass = 1.15 * np.array(params.nominal.mass)
     damping = 0.9 * np.array(params.nominal.damping)
     kwargs = dict(disturbance=disturbance, initial_stroke=np.linspace(0.0, 0.005, 6),
@@ -43,7 +43,7 @@ def run_both(params, controller, compensator, fused=False):
     expected = run_reference(params, controller, compensator, reference, NUM_TICKS, mass,
                              damping, **kwargs)
     loop = build_nominal_loop(params, controller, compensator, reference, mass, damping,
-                              fused=fused, **kwargs)
+                              fused=fused, plant_period=plant_period, **kwargs)
     return loop.simulate(NUM_TICKS), expected
 
 
@@ -76,3 +76,24 @@ def test_paper_form_and_preset_match_too():
         want = expected[name].reshape(NUM_TICKS, -1)
         np.testing.assert_allclose(got[name], want, rtol=1e-9,
                                    atol=1e-9 * max(1.0, np.max(np.abs(want))), err_msg=name)
+
+
+@pytest.mark.parametrize("fused", [False, True], ids=["blocks", "fused"])
+def test_a_faster_plant_sees_the_same_held_commands(fused):
+    """Plant stepping at 1 ms (as the multibody plant will): the hold applies u[k] to
+    all ten steps of tick k, and ten exact 1 ms ZOH steps equal one 10 ms step, so the
+    loop matches the 10 ms reference up to rounding (with a constant disturbance,
+    which is the same whether sampled every 1 or 10 ms)."""
+    params = config.load_preset("default")
+    mass = 1.15 * np.array(params.nominal.mass)
+    damping = 0.9 * np.array(params.nominal.damping)
+    ranges = fan_ranges_from_reference(reference, 3.0, params.period)
+    expected = run_reference(params, "observer-smc", "fapc+rpc", reference, NUM_TICKS, mass,
+                             damping, disturbance=-800.0, fan_ranges=ranges)
+    got = build_nominal_loop(params, "observer-smc", "fapc+rpc", reference, mass, damping,
+                             disturbance=-800.0, fan_ranges=ranges, fused=fused,
+                             plant_period=0.001).simulate(NUM_TICKS)
+    for name in ("control_force", "stroke", "perturbation_estimate"):
+        scale = np.max(np.abs(expected[name]))
+        np.testing.assert_allclose(got[name], expected[name], rtol=1e-9, atol=1e-9 * scale,
+                                   err_msg=name)

@@ -125,12 +125,14 @@ class NominalLoop:
 
 def build_nominal_loop(control_params, controller, compensator, reference, plant_mass,
                        plant_damping, disturbance=None, initial_stroke=None, force_limit=None,
-                       fan_ranges=None, lead=None, fused=False) -> NominalLoop:
+                       fan_ranges=None, lead=None, fused=False,
+                       plant_period=None) -> NominalLoop:
     """Diagram of :func:`~stewart_fapc.blocks.controllers.add_controller` around a
     :class:`NominalActuatorPlant` at the control period, with tick loggers.
 
     Arguments as :func:`stewart_fapc.laws.tick.run_reference` (SI units); ``fused``
-    as :func:`~stewart_fapc.blocks.controllers.add_controller`.
+    as :func:`~stewart_fapc.blocks.controllers.add_controller`; ``plant_period``
+    is the plant's step (default: the control period; it must exceed 2 lead).
     """
     from pydrake.systems.framework import DiagramBuilder
 
@@ -141,7 +143,8 @@ def build_nominal_loop(control_params, controller, compensator, reference, plant
     builder = DiagramBuilder()
     period = float(control_params.period)
     plant = builder.AddNamedSystem("plant", NominalActuatorPlant(
-        plant_mass, plant_damping, period, disturbance, initial_stroke))
+        plant_mass, plant_damping, period if plant_period is None else plant_period,
+        disturbance, initial_stroke))
     handles = add_controller(builder, control_params, controller, compensator, force_limit,
                              fan_ranges, reference=reference, lead=lead,
                              initial_stroke=initial_stroke, fused=fused)

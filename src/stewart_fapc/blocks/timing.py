@@ -34,6 +34,11 @@ updates on the PRE-update context, so:
   initialization updates.) A block that holds tick-k values from an update must
   therefore update before t_k - lead, as
   :class:`~stewart_fapc.blocks.controllers.DigitalController` does at t_k - 2 lead.
+* Choose ``lead`` (and 2 lead) off the plant's step grid: Drake can drop a periodic
+  publish whose time coincides, within rounding, with another event (cf.
+  RobotLocomotion/drake#10443); seen here with lead = 2 ms next to a 1 ms plant
+  (tick 8 never logged). The default 1e-5 s loses no tick
+  (tests/test_blocks_timing.py).
 """
 
 from __future__ import annotations
