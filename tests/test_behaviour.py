@@ -98,11 +98,12 @@ def test_fapc_rpc_with_reference_derived_fan_ranges_misses_the_target():
     here 60-100 mm and 94-157 mm/s): the 0.5 mm-within-1-s target does NOT hold.
 
     Measured: peak 4.93 mm; |e| up to 3.73 mm during 1-2 s, 1.91 mm over 4-10 s, below
-    0.5 mm only from 7.7 s. Mechanism: the reference then sweeps all 9 rules, each rule
-    learns the load only while it is active, and the FAN input z2 = x^2 / X2 is
-    contaminated by the observer's rate error (x~2 = l1 x~1, 63 mm/s per mm), so weights
-    are also learned at the wrong z2. The paper's ~0.4 s convergence (note §11) is only
-    reproduced when the load is learnt in (nearly) one rule, as in the test above.
+    0.5 mm only from 7.7 s. Likely mechanism (consistent with the wide-range run
+    above, not proven): the reference sweeps several of the 9 local rules, each rule
+    learns the load only while it is active, and z2 = x^2 / X2 is also moved by the
+    observer's rate error in transients (x~2 ~ l1 x~1, 63 mm/s per mm), so some weights
+    are learnt away from where they are used. The paper's ~0.4 s convergence (note
+    §11) is reproduced when the load is learnt in (nearly) one rule, as above.
     Still, the compensated error is far below the uncompensated 89 mm.
     """
     params = config.load_preset("default")
