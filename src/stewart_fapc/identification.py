@@ -48,6 +48,7 @@ from pathlib import Path
 from typing import Callable, Optional
 
 import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
 
 from stewart_fapc import config
 from stewart_fapc.tsp import (
@@ -630,56 +631,56 @@ def proportional_valve_command(reference, stroke, gain: float, feedforward) -> n
     return gain * (np.asarray(reference) - np.asarray(stroke)) + np.asarray(feedforward)
 
 
-def _make_blocks():
-    """The LeafSystem classes (defined lazily so the CSV path never imports Drake)."""
-    from pydrake.systems.framework import BasicVector, LeafSystem
+class SampledReference(LeafSystem):
+    """Test-signal reference, zero-order hold at the sample period.
 
-    class SampledReference(LeafSystem):
-        """Test-signal reference, zero-order hold at the sample period.
+    Output ``reference`` (6, m): ``table[n]`` on ``[t0 + n h, t0 + (n+1) h)``
+    (``t0`` = ``start_time``), 0 before ``t0`` and after the table. The
+    sample index is computed from the time (with a 1e-6-sample guard), so
+    the plant step that starts at ``t0 + n h`` already sees r[n] (note §10
+    step 2: y[n] = x(t0 + n h) is recorded before r[n] acts).
+    """
 
-        Output ``reference`` (6, m): ``table[n]`` on ``[t0 + n h, t0 + (n+1) h)``
-        (``t0`` = ``start_time``), 0 before ``t0`` and after the table. The
-        sample index is computed from the time (with a 1e-6-sample guard), so
-        the plant step that starts at ``t0 + n h`` already sees r[n] (note §10
-        step 2: y[n] = x(t0 + n h) is recorded before r[n] acts).
-        """
+    def __init__(self, table: np.ndarray, sample_period: float, start_time: float):
+        super().__init__()
+        self._table = np.asarray(table, dtype=float)  # (L, 6)
+        if self._table.ndim != 2 or self._table.shape[1] != NUM_LEGS:
+            raise IdentificationError(f"SampledReference: table must be (samples, {NUM_LEGS}), "
+                                      f"got {self._table.shape}")
+        if not np.all(np.isfinite(self._table)):
+            raise IdentificationError("SampledReference: the table has non-finite values")
+        self._h = float(sample_period)
+        self._t0 = float(start_time)
+        self.DeclareVectorOutputPort(name="reference", size=NUM_LEGS, calc=self._calc)
 
-        def __init__(self, table: np.ndarray, sample_period: float, start_time: float):
-            super().__init__()
-            self._table = np.asarray(table, dtype=float)  # (L, 6)
-            self._h = float(sample_period)
-            self._t0 = float(start_time)
-            self.DeclareVectorOutputPort(name="reference", size=NUM_LEGS, calc=self._calc)
+    def _calc(self, context, output: BasicVector) -> None:
+        n = math.floor((context.get_time() - self._t0) / self._h + 1e-6)
+        if 0 <= n < self._table.shape[0]:
+            output.SetFromVector(self._table[n])
+        else:
+            output.SetFromVector(np.zeros(NUM_LEGS))
 
-        def _calc(self, context, output: BasicVector) -> None:
-            n = math.floor((context.get_time() - self._t0) / self._h + 1e-6)
-            if 0 <= n < self._table.shape[0]:
-                output.SetFromVector(self._table[n])
-            else:
-                output.SetFromVector(np.zeros(NUM_LEGS))
 
-    class PositionLoop(LeafSystem):
-        """Proportional position loop per actuator (:func:`proportional_valve_command`).
+class PositionLoop(LeafSystem):
+    """Proportional position loop per actuator (:func:`proportional_valve_command`).
 
-        Input ``reference`` (6, m); input ``stroke`` (6, m, from mid-stroke).
-        Output ``valve_command`` (6, V). Direct feedthrough, evaluated at every
-        plant step (like an analog servo amplifier): the closed loop is the
-        continuous Eq. 8 and only r is sampled.
-        """
+    Input ``reference`` (6, m); input ``stroke`` (6, m, from mid-stroke).
+    Output ``valve_command`` (6, V). Direct feedthrough, evaluated at every
+    plant step (like an analog servo amplifier): the closed loop is the
+    continuous Eq. 8 and only r is sampled.
+    """
 
-        def __init__(self, gain: float, feedforward: np.ndarray):
-            super().__init__()
-            self._gain = float(gain)
-            self._feedforward = np.asarray(feedforward, dtype=float)
-            self._reference = self.DeclareVectorInputPort(name="reference", size=NUM_LEGS)
-            self._stroke = self.DeclareVectorInputPort(name="stroke", size=NUM_LEGS)
-            self.DeclareVectorOutputPort(name="valve_command", size=NUM_LEGS, calc=self._calc)
+    def __init__(self, gain: float, feedforward: np.ndarray):
+        super().__init__()
+        self._gain = float(gain)
+        self._feedforward = np.asarray(feedforward, dtype=float)
+        self._reference = self.DeclareVectorInputPort(name="reference", size=NUM_LEGS)
+        self._stroke = self.DeclareVectorInputPort(name="stroke", size=NUM_LEGS)
+        self.DeclareVectorOutputPort(name="valve_command", size=NUM_LEGS, calc=self._calc)
 
-        def _calc(self, context, output: BasicVector) -> None:
-            output.SetFromVector(proportional_valve_command(
-                self._reference.Eval(context), self._stroke.Eval(context), self._gain, self._feedforward))
-
-    return SampledReference, PositionLoop
+    def _calc(self, context, output: BasicVector) -> None:
+        output.SetFromVector(proportional_valve_command(
+            self._reference.Eval(context), self._stroke.Eval(context), self._gain, self._feedforward))
 
 
 def run_plant_experiment(scenario: config.Scenario, references: np.ndarray, sample_period: float,
@@ -701,7 +702,6 @@ def run_plant_experiment(scenario: config.Scenario, references: np.ndarray, samp
     from stewart_fapc.hydraulics import HydraulicActuator
     from stewart_fapc.plant import add_leg_sensor, add_stewart_platform, set_platform_pose
 
-    SampledReference, PositionLoop = _make_blocks()
     references = np.asarray(references, dtype=float)
     h = _positive(sample_period, "sample_period")
     step = float(scenario.plant.time_step)

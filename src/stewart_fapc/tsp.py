@@ -344,7 +344,7 @@ class Bode:
     """Bode data of the measured equivalent impulse response and of the fitted model (Fig. 6)."""
 
     frequency: np.ndarray  # rad/s, the in-band bins
-    measured: np.ndarray  # complex: DFT of the windowed g_eq divided by W
+    measured: np.ndarray  # complex: DFT of g_eq divided by W (= Y / R), see measured_bode
     model: np.ndarray  # complex: G_m(exp(j w h)) of the fit
 
     @staticmethod
@@ -399,12 +399,16 @@ def loop_from_nominal(mass: float, damping: float, kp_ksv: float) -> tuple[float
 
 
 def measured_bode(compressed: Compressed, band_weight: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
-    """(omega rad/s, G) from the windowed g_eq: DFT / W on the bins with W >= band_weight."""
+    """(omega rad/s, G) measured: ``DFT(g_eq) / W = Y / R`` on the bins with ``W >= band_weight``.
+
+    From the whole compressed frame: the window would cut the two-sided
+    band-limited pulse and bias the low frequencies (the fit windows the model
+    the same way, so it is not affected). With a nonlinear element this
+    includes the harmonic contributions.
+    """
     n, h = compressed.period_samples, compressed.sample_period
-    padded = np.zeros(n)
-    padded[: compressed.window_samples] = compressed.windowed
     bins = np.flatnonzero(compressed.weight >= band_weight)
-    g = np.fft.rfft(padded)[bins] / compressed.weight[bins]
+    g = np.fft.rfft(compressed.raw)[bins] / compressed.weight[bins]
     return 2.0 * np.pi * bins / (n * h), g
 
 
