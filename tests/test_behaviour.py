@@ -35,7 +35,10 @@ def reference(t):
 
 def simulate(preset, compensator, num_ticks, fan_ranges=None, load=LOAD, ref=reference,
              initial_stroke=None):
+    """``fan_ranges`` given: they replace the preset's FAN normalisation."""
     params = config.load_preset(preset)
+    if fan_ranges is not None:
+        params.fan.stroke_range = params.fan.rate_range = None
     loop = build_nominal_loop(params, "observer-smc", compensator, ref,
                               params.nominal.mass, params.nominal.damping, disturbance=load,
                               fan_ranges=fan_ranges, initial_stroke=initial_stroke)
@@ -85,9 +88,11 @@ def test_no_compensator_keeps_a_steady_error_under_the_full_load():
 
 
 def test_fapc_rpc_with_wide_fan_ranges_meets_the_target():
-    """FAPC+RPC, FAN ranges X1 = half-stroke 0.25 m, X2 = 0.5 m/s: |e| < 0.5 mm from
-    about 0.4 s on. Measured: peak 4.57 mm (first 0.2 s), max 0.33 mm over 1-10 s."""
-    _, result = simulate("default", "fapc+rpc", 400, fan_ranges=WIDE_RANGES)
+    """FAPC+RPC, FAN ranges X1 = half-stroke 0.25 m, X2 = 0.5 m/s (the presets' choice):
+    |e| < 0.5 mm from about 0.4 s on. Measured: peak 4.57 mm (first 0.2 s), max 0.33 mm
+    over 1-10 s."""
+    params, result = simulate("default", "fapc+rpc", 400)
+    assert (params.fan.stroke_range, params.fan.rate_range) == WIDE_RANGES
     assert max_error_mm(result, 1.0) < 0.5
     assert max_error_mm(result, 0.0, 0.3) > 1.0  # there is a transient to recover from
     np.testing.assert_allclose(result["perturbation_estimate"][-1], LOAD, rtol=0.05)

@@ -134,5 +134,6 @@ def test_no_tick_is_lost_next_to_a_1ms_plant():
     log = logger.FindLog(simulator.get_context())
     np.testing.assert_allclose(np.diff(log.sample_times()), H, rtol=1e-9)
     assert log.num_samples() == 500
-    # Recorded at t_k - lead, before the hold's update of t_k - lead: u[k-1] is held then.
-    np.testing.assert_allclose(log.data()[0, 1:], np.arange(499))
+    # Recorded at t_k, before that tick's updates: the hold already holds u[k] (sampled at
+    # t_k - lead), so the log of a signal downstream of the hold is not one tick late.
+    np.testing.assert_allclose(log.data()[0], np.arange(500))

@@ -26,14 +26,15 @@ updates on the PRE-update context, so:
   the lead, the plant step at t_k would see u[k-1] (one extra period of delay).
 * :class:`TickReference` gives x_d, x_d', x_d'' at the tick time h round(t / h)
   so that the chain sees the tick-k reference at t_k - lead and at t_k.
-* :class:`TickLogger` records its input at t_k - lead (periodic publish, offset
-  h - lead) and at initialization (tick 0), stamped with the tick time k h.
-  Drake handles the publish events of a time t BEFORE the discrete updates of t
-  (checked on drake 1.51.1), so the logger sees the same pre-update context as the
-  hold: the tick-k chain values. (Initialization publishes run after the
-  initialization updates.) A block that holds tick-k values from an update must
-  therefore update before t_k - lead, as
-  :class:`~stewart_fapc.blocks.controllers.DigitalController` does at t_k - 2 lead.
+* :class:`TickLogger` records its input at t_k (periodic publish, offset 0),
+  stamped with the tick time k h. Drake handles the publish events of a time t
+  BEFORE the discrete updates of t (checked on drake 1.51.1), so the logger sees
+  the pre-update context of tick k: the chain's tick-k values (x^[k], theta[k],
+  x_m(t_k)) and the hold's u[k] (sampled at t_k - lead). A logger at t_k - lead
+  would instead see the hold's previous sample u[k-1] for every signal
+  downstream of the hold (valve command, actuator force). The initialization
+  publish only clears the log; the periodic publish at t = 0 records tick 0
+  after the initialization updates (the hold's first sample).
 * Choose ``lead`` (and 2 lead) off the plant's step grid: Drake can drop a periodic
   publish whose time coincides, within rounding, with another event (cf.
   RobotLocomotion/drake#10443); seen here with lead = 2 ms next to a 1 ms plant
@@ -186,9 +187,9 @@ class TickLog:
 
 
 class TickLogger(LeafSystem):
-    """Records its input once per tick, at t_k - lead, stamped with the tick time k h.
+    """Records its input once per tick, at t_k before that tick's updates, stamped k h.
 
-    Tick 0 is recorded at initialization; the log is cleared there too. Read it
+    The log is cleared at initialization. Read it
     with :meth:`FindLog` (root or own context), or with :meth:`sample_times` /
     :meth:`data` for the log written last (after a simulation).
 
@@ -198,7 +199,7 @@ class TickLogger(LeafSystem):
     Args:
         size: input size.
         period: control period h, s.
-        lead: the recording happens at t_k - lead, s.
+        lead: the hold's lead, s (checked against the period; recording is at t_k).
     """
 
     def __init__(self, size: int, period: float, lead: float = DEFAULT_LEAD):
@@ -213,8 +214,7 @@ class TickLogger(LeafSystem):
             prerequisites_of_calc={self.nothing_ticket()})
         self._last_log: TickLog | None = None
         self.DeclareInitializationPublishEvent(publish=self._initialize)
-        self.DeclarePeriodicPublishEvent(period_sec=self.period,
-                                         offset_sec=self.period - self.lead,
+        self.DeclarePeriodicPublishEvent(period_sec=self.period, offset_sec=0.0,
                                          publish=self._record)
 
     def _log(self, context) -> TickLog:
@@ -224,7 +224,6 @@ class TickLogger(LeafSystem):
 
     def _initialize(self, context):
         self._log(context).clear()
-        self._record(context)
 
     def _record(self, context):
         value = self._input.Eval(context)

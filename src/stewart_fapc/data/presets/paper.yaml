@@ -34,10 +34,16 @@ fan:                    # Eq. 31-37, 41-42
   bell_a: 0.5           # Eq. 41-42
   bell_b: 3.278         # Eq. 41-42
   bell_centres: [-1.0, 0.0, 1.0]  # Eq. 41-42
-  # stroke_range / rate_range (X1 m, X2 m/s) are omitted (None): taken from the
-  # reference, X1 = max|x_d|, X2 = max|x_d'| (CHOICE, note §14.6). Measured: with
-  # these the FAN learns a constant load slowly (several reference periods);
-  # half-stroke and a rate bound (e.g. 0.25 m, 0.5 m/s) learn it in ~0.4 s
-  # (tests/test_behaviour.py).
+  # FAN input normalisation X1 (m), X2 (m/s); the paper gives none (note §14.6).
+  # CHOICE: half the stroke and a rate bound, the note's alternative to its pick
+  # (X1 = max|x_d|, X2 = max|x_d'| of the reference, set both to null for it).
+  # Why: with reference extremes the inputs sweep the whole [-1, 1]^2 square, each
+  # rule is active only part of the time and the FAN learns the (mostly constant)
+  # gravity load over several reference periods; measured on the nominal plant
+  # with a 1.5 kN load: 3.7 mm error in 1-2 s, below 0.5 mm only after 7.7 s, and
+  # unstable (weights at their bounds) for slow 10 mm references. With half stroke
+  # the centre rule carries the load and learns it in ~0.4 s (tests/test_behaviour.py).
+  stroke_range: 0.25    # m, half of the +-0.25 m stroke
+  rate_range: 0.5       # m/s, rate bound of the actuator (assumed)
 tdc:                    # Eq. 44 baseline with u(t - L) (note §8)
   delay_steps: 1        # L = delay_steps * h
