@@ -30,7 +30,10 @@ INPUTS["stroke_estimate"] = INPUTS["measured_stroke"] + RNG.uniform(-0.003, 0.00
 
 @pytest.fixture
 def params():
-    return config.load_preset("default")
+    """The default preset without its FAN ranges: these tests pass the ranges explicitly."""
+    params = config.load_preset("default")
+    params.fan.stroke_range = params.fan.rate_range = None
+    return params
 
 
 def fix_inputs(dut, context, values=INPUTS):

@@ -23,7 +23,10 @@ REFERENCE = {"desired_stroke": RNG.uniform(0, 0.05, 6), "desired_rate": RNG.norm
 
 @pytest.fixture
 def params():
-    return config.load_preset("default")
+    """The default preset without its FAN ranges: these tests pass the ranges explicitly."""
+    params = config.load_preset("default")
+    params.fan.stroke_range = params.fan.rate_range = None
+    return params
 
 
 @pytest.mark.parametrize("form", ["general", "paper"])

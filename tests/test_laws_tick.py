@@ -13,7 +13,10 @@ FAN_RANGES = (np.full(6, 0.06), np.full(6, 0.1))
 
 @pytest.fixture
 def params():
-    return config.load_preset("default")
+    """The default preset without its FAN ranges: these tests pass the ranges explicitly."""
+    params = config.load_preset("default")
+    params.fan.stroke_range = params.fan.rate_range = None
+    return params
 
 
 def test_combinations_cover_every_configured_name():
