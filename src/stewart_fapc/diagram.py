@@ -92,11 +92,13 @@ class ClosedLoop:
 
 
 def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
-                      log_plant_acceleration: bool = False) -> ClosedLoop:
+                      log_plant_acceleration: bool = False, meshcat=None) -> ClosedLoop:
     """Build the closed-loop diagram of ``scenario`` (validated first).
 
     ``log_plant_acceleration`` adds a logger ``plant_acceleration`` of the
     plant's generalised accelerations (for checking ``actual_perturbation``).
+    ``meshcat`` (a ``pydrake.geometry.Meshcat``) adds a ``MeshcatVisualizer``
+    of the platform's illustration geometry.
 
     The reference is checked against the stroke limits over ``duration``
     (default ``scenario.duration``) before anything is built: a reference
@@ -158,6 +160,10 @@ def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
     ports.update(handles.signals)
     if log_plant_acceleration:
         ports["plant_acceleration"] = platform.plant.get_generalized_acceleration_output_port()
+    if meshcat is not None:
+        from pydrake.geometry import MeshcatVisualizer
+
+        MeshcatVisualizer.AddToBuilder(builder, platform.scene_graph, meshcat)
     loggers = {name: add_tick_logger(builder, port, f"log_{name}", h)
                for name, port in ports.items()}
     diagram = builder.Build()

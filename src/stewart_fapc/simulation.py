@@ -85,13 +85,18 @@ def derived_signals(loop: ClosedLoop, signals: dict) -> dict:
     return out
 
 
-def simulate(scenario: config.Scenario, duration: float | None = None) -> SimulationResult:
+def simulate(scenario: config.Scenario, duration: float | None = None,
+             meshcat=None) -> SimulationResult:
     """Build, initialise and simulate the scenario's closed loop for ``duration`` s
-    (default ``scenario.duration``); returns a :class:`SimulationResult`."""
+    (default ``scenario.duration``); returns a :class:`SimulationResult`.
+
+    ``meshcat``: a ``pydrake.geometry.Meshcat`` to draw the platform in (start
+    a recording on it first to animate the run afterwards).
+    """
     scenario = copy.deepcopy(scenario)
     if duration is not None:
         scenario.duration = float(duration)
-    loop = build_closed_loop(scenario)
+    loop = build_closed_loop(scenario, meshcat=meshcat)
     signals, wall = run_closed_loop(loop, scenario.duration)
     signals.update(derived_signals(loop, signals))
     for name, signal in signals.items():
