@@ -9,30 +9,34 @@ from stewart_fapc.blocks.sensors import StrokeSensor, ValveDriver, quantise
 from stewart_fapc.config import SensorConfig
 
 
-def test_stroke_sensor_noise_is_a_function_of_the_tick():
+def test_stroke_sensor_samples_and_holds_with_tick_noise():
     dut = StrokeSensor(SensorConfig(stroke_noise=2e-5, stroke_resolution=1e-6, seed=3), period=0.01)
     assert dut.get_input_port().get_name() == "true_stroke"
     assert dut.get_output_port().get_name() == "measured_stroke"
     context = dut.CreateDefaultContext()
     dut.get_input_port().FixValue(context, np.full(6, 0.01))
-    context.SetTime(0.05 - 1e-5)  # the command hold samples tick 5 here
-    early = dut.get_output_port().Eval(context).copy()
-    context.SetTime(0.05)
-    np.testing.assert_array_equal(dut.get_output_port().Eval(context), early)
+    context.SetTime(0.05 - 2e-5)  # the sample of tick 5
+    update = dut.EvalUniquePeriodicDiscreteUpdate(context)
     expected = quantise(0.01 + 2e-5 * np.random.default_rng([3, 5]).standard_normal(6), 1e-6)
-    np.testing.assert_allclose(early, expected, atol=1e-15)
-    context.SetTime(0.06)
-    assert not np.allclose(dut.get_output_port().Eval(context), early)  # a new tick, new noise
+    np.testing.assert_allclose(update.get_vector().get_value(), expected, atol=1e-15)
+    context.SetDiscreteState(update.get_vector().get_value())
+    dut.get_input_port().FixValue(context, np.full(6, 0.02))  # the plant moves on: held
+    np.testing.assert_allclose(dut.get_output_port().Eval(context), expected, atol=1e-15)
+    assert not dut.HasDirectFeedthrough(input_port=0, output_port=0)
     samples = np.array([dut.noise(k) for k in range(2000)])
     assert np.std(samples) == pytest.approx(2e-5, rel=0.05)
+    np.testing.assert_array_equal(dut.noise(7), dut.noise(7))
+    assert not np.allclose(dut.noise(7), dut.noise(8))
 
 
-def test_ideal_sensor_passes_through():
+def test_ideal_sensor_reports_the_sample():
     dut = StrokeSensor(SensorConfig(), period=0.01)
     context = dut.CreateDefaultContext()
     x = np.linspace(-0.1, 0.1, 6)
-    dut.get_input_port().FixValue(context, x)
+    dut.set_initial_state(context, x)
     np.testing.assert_array_equal(dut.get_output_port().Eval(context), x)
+    with pytest.raises(ValueError, match="lead"):
+        StrokeSensor(SensorConfig(), period=0.01, lead=0.02)
 
 
 def test_valve_driver_scales_and_quantises():
@@ -44,20 +48,21 @@ def test_valve_driver_scales_and_quantises():
                                step * np.round(np.array([0.5, -0.5, 0.0015, 0, 10, 0.0035]) / step))
 
 
-def test_actual_perturbation_over_one_step():
+def test_actual_perturbation_by_hand():
     M, C = np.full(6, 200.0), np.full(6, 2000.0)
-    dut = ActualPerturbation(M, C, spool_constant=2000.0, valve_limit=10.0, time_step=1e-3)
+    dut = ActualPerturbation(M, C, spool_constant=2000.0, valve_limit=10.0, period=0.01)
     context = dut.CreateDefaultContext()
-    v0, u_volts = np.linspace(0, 0.05, 6), np.array([1.0, -2.0, 0.5, 12.0, 0.0, -11.0])
-    dut.GetInputPort("stroke_rate").FixValue(context, v0)
-    dut.GetInputPort("valve_command").FixValue(context, u_volts)
+    last_volts = np.array([1.0, -2.0, 0.5, 12.0, 0.0, -11.0])
+    dut.set_initial_state(context, last_volts)
+    a, v = np.linspace(-1, 1, 6), np.linspace(0, 0.05, 6)
+    dut.GetInputPort("stroke_acceleration").FixValue(context, a)
+    dut.GetInputPort("stroke_rate").FixValue(context, v)
+    dut.GetInputPort("valve_command").FixValue(context, np.zeros(6))  # the new tick's command
+    force = 2000.0 * np.clip(last_volts, -10, 10)  # saturated valve
+    np.testing.assert_allclose(dut.get_output_port().Eval(context), M * a + C * v - force)
+    assert not dut.HasDirectFeedthrough(input_port=2, output_port=0)
     update = dut.EvalUniquePeriodicDiscreteUpdate(context)
-    context.SetDiscreteState(update.get_vector().get_value())
-    v1 = v0 + 0.002
-    dut.GetInputPort("stroke_rate").FixValue(context, v1)
-    force = 2000.0 * np.clip(u_volts, -10, 10)  # saturated valve
-    np.testing.assert_allclose(dut.get_output_port().Eval(context), M * 0.002 / 1e-3 + C * v1 - force)
-    assert not dut.HasDirectFeedthrough(input_port=1, output_port=0)
+    np.testing.assert_allclose(update.get_vector().get_value(), 0.0)  # keeps the new command
 
 
 def test_blocks_wire_by_name():

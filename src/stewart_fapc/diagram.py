@@ -15,8 +15,19 @@ The controller blocks come from :func:`stewart_fapc.blocks.controllers.add_contr
 compensator is one scenario field (``controller``, ``compensator``) and
 changes no wiring here.
 
-Every signal is logged once per control tick (at t_k, before that tick's
-updates, so each sample is the value the tick computed with) by a named
+Timing within a tick (h = 10 ms, plant step dt | h):
+
+* t_k - 2e-5 s: the StrokeSensor samples x(t_k) (the plant's state is constant
+  between its steps) and holds x_m(t_k) for the tick; ActualPerturbation keeps
+  the command of the ending tick.
+* t_k - 1e-5 s: the CommandHold samples u[k], computed by the algebraic chain
+  from x^[k], theta[k], x_m(t_k) and the tick-k reference.
+* t_k: the loggers record (before any update of t_k), then the plant steps
+  with u[k] (Drake runs the discrete MultibodyPlant's step before the other
+  discrete updates of t_k), then the controller states advance from the same
+  tick-k values (they read the held x_m(t_k), not the moved plant).
+
+Every signal is logged once per control tick by a named
 :class:`~stewart_fapc.blocks.timing.TickLogger`; ``ClosedLoop.loggers`` maps
 names to them. See :data:`SIGNALS` for names and units.
 """
@@ -27,6 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput, MatrixGain
 
 from stewart_fapc import config, kinematics, trajectories
 from stewart_fapc.blocks.controllers import ControllerHandles, add_controller
@@ -63,6 +75,7 @@ SIGNALS = {
     "platform_pose": ("m, rad", "true pose [u v w alpha beta gamma]"),
     "measured_pose": ("m, rad", "pose by forward kinematics of x_m"),
     "constraint_gap": ("m", "ball-constraint gap per leg"),
+    "plant_state": ("SI", "plant state [q; v] (MultibodyPlant order)"),
 }
 
 
@@ -79,24 +92,32 @@ class ClosedLoop:
     systems: dict[str, object] = field(default_factory=dict)
 
     def set_initial_state(self, root_context, pose=None) -> None:
-        """Platform at rest at ``pose`` (default: the reference at t = 0, home),
-        every controller state from the initial measured stroke (note §14.16)."""
+        """Platform at rest at ``pose`` (default: the reference at t = 0, home), the
+        sensor's tick-0 sample, every controller state from that measured stroke
+        (note §14.16)."""
         if pose is None:
             pose, _, _ = self.trajectory.pose(0.0)
         plant_context = self.platform.plant.GetMyMutableContextFromRoot(root_context)
         set_platform_pose(self.platform, plant_context, pose)
-        stroke = kinematics.strokes(pose, self.scenario.geometry)
-        self.controller.set_initial_state(root_context, stroke)
+        # The plant's own strokes (equal to the kinematics to ~1e-9 m; the controller's
+        # high gains would turn that difference into a first-tick kick of ~1e-4 N).
+        legs = self.systems["leg_sensor"]
+        stroke = legs.GetOutputPort("stroke").Eval(legs.GetMyContextFromRoot(root_context))
+        sensor = self.systems["stroke_sensor"]
+        sensor.set_initial_state(sensor.GetMyMutableContextFromRoot(root_context), stroke)
+        measured = sensor.measure(stroke, 0)
+        self.controller.set_initial_state(root_context, measured)
         perturbation = self.systems["actual_perturbation"]
         perturbation.set_initial_state(perturbation.GetMyMutableContextFromRoot(root_context))
 
 
 def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
-                      log_plant_acceleration: bool = False, meshcat=None) -> ClosedLoop:
+                      log_plant_rate: bool = False, meshcat=None) -> ClosedLoop:
     """Build the closed-loop diagram of ``scenario`` (validated first).
 
-    ``log_plant_acceleration`` adds a logger ``plant_acceleration`` of the
-    plant's generalised accelerations (for checking ``actual_perturbation``).
+    ``log_plant_rate`` adds a Drake logger of the true stroke rates at every
+    plant step, ``ClosedLoop.systems["plant_rate_logger"]`` (for checking
+    ``actual_perturbation`` independently).
     ``meshcat`` (a ``pydrake.geometry.Meshcat``) adds a ``MeshcatVisualizer``
     of the platform's illustration geometry.
 
@@ -127,7 +148,14 @@ def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
                                                              scenario.sensors.dac_resolution))
     perturbation = builder.AddNamedSystem("actual_perturbation", ActualPerturbation(
         control.nominal.mass, control.nominal.damping, scenario.actuator.spool_constant,
-        scenario.actuator.valve_limit, scenario.plant.time_step))
+        scenario.actuator.valve_limit, h))
+    selection = np.zeros((kinematics.NUM_LEGS, platform.num_velocities))
+    selection[np.arange(kinematics.NUM_LEGS), platform.stroke_velocity_indices] = 1.0
+    stroke_acceleration = builder.AddNamedSystem("stroke_acceleration", MatrixGain(selection))
+    builder.Connect(platform.plant.get_generalized_acceleration_output_port(),
+                    stroke_acceleration.get_input_port())
+    builder.Connect(stroke_acceleration.get_output_port(),
+                    perturbation.GetInputPort("stroke_acceleration"))
     pose_monitor = builder.AddNamedSystem("pose_from_strokes", PoseFromStrokes(scenario.geometry))
     handles = add_controller(builder, control, scenario.controller, scenario.compensator,
                              force_limit=force_limit, fan_ranges=fan_ranges,
@@ -158,8 +186,10 @@ def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
     for name in ("desired_stroke", "desired_rate", "desired_acceleration"):
         ports[name] = source.GetOutputPort(name)
     ports.update(handles.signals)
-    if log_plant_acceleration:
-        ports["plant_acceleration"] = platform.plant.get_generalized_acceleration_output_port()
+    systems = {}
+    if log_plant_rate:
+        systems["plant_rate_logger"] = LogVectorOutput(legs.GetOutputPort("stroke_rate"), builder,
+                                                       scenario.plant.time_step)
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer
 
@@ -170,6 +200,6 @@ def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
     diagram.set_name(f"stewart_fapc[{scenario.controller}, {scenario.compensator}]")
     return ClosedLoop(diagram=diagram, scenario=scenario, platform=platform, controller=handles,
                       trajectory=trajectory, loggers=loggers,
-                      systems={"actuator": actuator, "leg_sensor": legs, "stroke_sensor": lvdt,
+                      systems={**systems, "actuator": actuator, "leg_sensor": legs, "stroke_sensor": lvdt,
                                "valve_driver": dac, "actual_perturbation": perturbation,
                                "pose_from_strokes": pose_monitor, "constraint_gap": gap})

@@ -30,8 +30,9 @@ class SimulationError(RuntimeError):
     """The simulation failed (diverged, non-finite signal)."""
 
 
-def run_closed_loop(loop: ClosedLoop, duration: float) -> tuple[dict, float]:
-    """Simulate a built loop from its initial state; returns (signals, wall time)."""
+def run_closed_loop(loop: ClosedLoop, duration: float, return_context: bool = False):
+    """Simulate a built loop from its initial state; returns (signals, wall time)
+    and, with ``return_context``, the simulator's root context as a third item."""
     simulator = Simulator(loop.diagram)
     context = simulator.get_mutable_context()
     loop.set_initial_state(context)
@@ -49,6 +50,8 @@ def run_closed_loop(loop: ClosedLoop, duration: float) -> tuple[dict, float]:
         unit, description = SIGNALS.get(name, ("", ""))
         signals[name] = Signal(times=np.asarray(log.sample_times()), values=np.asarray(log.data()).T,
                                unit=unit, description=description)
+    if return_context:
+        return signals, wall, simulator.get_context()
     return signals, wall
 
 

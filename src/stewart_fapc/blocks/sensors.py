@@ -24,34 +24,55 @@ def quantise(value: np.ndarray, step: float) -> np.ndarray:
 
 
 class StrokeSensor(LeafSystem):
-    """LVDT model.
+    """LVDT and ADC: samples the stroke once per control tick and holds it.
 
     Input ``true_stroke`` (6, m); output ``measured_stroke`` (6, m) =
-    quantise(x + n_k, resolution), n_k ~ N(0, stroke_noise^2) for the tick
-    k = round(t / period).
+    quantise(x(t_k) + n_k, resolution), n_k ~ N(0, stroke_noise^2), held on
+    [t_k - lead, t_{k+1} - lead). The sample is taken at t_k - lead (periodic
+    update, offset h - lead, lead default 2e-5 s: before the command hold's
+    sample at t_k - 1e-5 s) and at initialization.
+
+    Why a sample-and-hold and not a pass-through: Drake's discrete
+    MultibodyPlant takes its step at t_k before the other systems' discrete
+    updates of t_k are evaluated, so a controller reading the plant directly in
+    its update at t_k would see x(t_k + dt), not the x(t_k) its command was
+    computed from. Reading this held sample, every block of the tick uses
+    x_m(t_k). (Between plant steps the plant's state is constant, so the sample
+    at t_k - lead is x(t_k).)
     """
 
-    def __init__(self, sensors: SensorConfig, period: float):
+    def __init__(self, sensors: SensorConfig, period: float, lead: float = 2e-5):
         super().__init__()
+        if not 0 < lead < period:
+            raise ValueError(f"lead: must be in (0, period = {period}) s, got {lead}")
         self._sensors = sensors
         self._period = float(period)
-        self._cache = (-1, np.zeros(NUM_LEGS))
         self._true_port = self.DeclareVectorInputPort(name="true_stroke", size=NUM_LEGS)
-        self.DeclareVectorOutputPort(name="measured_stroke", size=NUM_LEGS, calc=self._calc)
+        self._state = self.DeclareDiscreteState(NUM_LEGS)
+        self.DeclareInitializationDiscreteUpdateEvent(update=self._sample)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._period, offset_sec=self._period - lead, update=self._sample)
+        self.DeclareStateOutputPort("measured_stroke", self._state)
 
     def noise(self, tick: int) -> np.ndarray:
-        """The noise sample (m) of a tick."""
+        """The noise sample (m) of a tick: a pure function of (seed, tick)."""
         if self._sensors.stroke_noise <= 0:
             return np.zeros(NUM_LEGS)
-        if self._cache[0] != tick:
-            rng = np.random.default_rng([int(self._sensors.seed), int(tick)])
-            self._cache = (tick, self._sensors.stroke_noise * rng.standard_normal(NUM_LEGS))
-        return self._cache[1]
+        rng = np.random.default_rng([int(self._sensors.seed), int(tick)])
+        return self._sensors.stroke_noise * rng.standard_normal(NUM_LEGS)
 
-    def _calc(self, context, output: BasicVector) -> None:
+    def measure(self, true_stroke, tick: int) -> np.ndarray:
+        """What the sensor reports for a true stroke at a tick."""
+        x = np.asarray(true_stroke, float) + self.noise(tick)
+        return quantise(x, self._sensors.stroke_resolution)
+
+    def set_initial_state(self, context, true_stroke) -> None:
+        """The tick-0 sample, so that systems initialised with it see it too."""
+        context.SetDiscreteState(self._state, self.measure(true_stroke, 0))
+
+    def _sample(self, context, discrete_state) -> None:
         tick = int(round(context.get_time() / self._period))
-        x = self._true_port.Eval(context) + self.noise(tick)
-        output.SetFromVector(quantise(x, self._sensors.stroke_resolution))
+        discrete_state.set_value(self._state, self.measure(self._true_port.Eval(context), tick))
 
 
 class ValveDriver(LeafSystem):
