@@ -92,7 +92,7 @@ def ablate_command(scenario_path, presets, duration, jobs, out_dir):
 
     try:
         scenario = _load(scenario_path, duration=duration)
-        jobs = jobs or os.cpu_count() or 1
+        jobs = (os.cpu_count() or 1) if jobs is None else jobs
         if jobs < 1:
             raise config.ConfigError(f"--jobs: must be >= 1, got {jobs}")
         rows, _ = ablation.ablate(scenario, presets=presets or None, jobs=jobs)
@@ -116,7 +116,7 @@ def ablate_command(scenario_path, presets, duration, jobs, out_dir):
               help="scenario(s) [default: simulation and experiment-like]")
 @click.option("--preset", "presets", multiple=True, help="preset(s) [default: default and paper]")
 def reproduce_command(out_dir, duration, jobs, scenarios, presets):
-    """The paper's Figs. 11-28 analogues and claims.md, for both presets and both scenarios."""
+    """Paper figure analogues (Figs 11-28) and claims.md, both presets and scenarios."""
     from stewart_fapc import config, reproduction
 
     try:

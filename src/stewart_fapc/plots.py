@@ -136,12 +136,14 @@ def ablation_figure(rows: list[dict]):
     fig, axes = plt.subplots(1, 3, figsize=(14, 4.5))
     for ax, key, unit in zip(axes, ("max_peak_error_mm", "mean_settled_rms_error_mm", "mean_chattering_N"),
                              ("mm", "mm", "N")):
-        values = [np.nan if r.get(key) is None else r[key] for r in rows]
-        ax.bar(range(len(rows)), values, color="tab:blue")
+        values = np.array([np.nan if r.get(key) is None else r[key] for r in rows], float)
+        ax.bar(range(len(rows)), np.nan_to_num(values), color="tab:blue")
         ax.set_xticks(range(len(rows)), names, fontsize=6, rotation=90)
-        ax.set_title(key, fontsize=10)
+        ax.set_title(key + (" (n/a: run shorter than 1 s)" if np.all(np.isnan(values)) else ""),
+                     fontsize=9)
         ax.set_ylabel(unit)
-        ax.set_yscale("log")
+        if np.all(np.isfinite(values)) and np.all(values > 0):
+            ax.set_yscale("log")  # the variants span decades
         ax.grid(alpha=0.3, axis="y")
     fig.tight_layout()
     return fig

@@ -80,6 +80,8 @@ def evaluate_claims(results: dict) -> list[Claim]:
     def add(number, text, paper, measured, holds):
         claims.append(Claim(number, text, paper, measured, None if holds is None else bool(holds)))
 
+    long_enough = full.scenario.duration > 1.0  # claims about t >= 1 s need a longer run
+
     mc, mf, mp, mfa = conventional.metrics, full.metrics, plain.metrics, fapc.metrics
     add("1a", "conventional SMC chatters more than the proposed scheme (RMS Δu per tick)",
         "chattering for the whole run (Figs. 13-14)",
@@ -105,7 +107,8 @@ def evaluate_claims(results: dict) -> list[Claim]:
     settled = mf["mean_settled_rms_error_mm"] / mf["max_peak_error_mm"]
     add("2c", "FAPC+RPC: afterwards the position error is much smaller (settled RMS < 20% of "
         "the peak)", "much smaller", f"settled RMS {mf['mean_settled_rms_error_mm']:.2f} mm = "
-        f"{100 * settled:.0f}% of peak {mf['max_peak_error_mm']:.2f} mm", settled < 0.2)
+        f"{100 * settled:.0f}% of peak {mf['max_peak_error_mm']:.2f} mm",
+        settled < 0.2 if long_enough else None)
     t_est = _estimate_convergence_time(fapc)
     add("3a", "FAPC only: Ψ^ converges after about 0.4 s (|Ψ - Ψ^| < 10% of peak |Ψ| for good)",
         "≈ 0.4 s (Fig. 20)", f"{t_est:.2f} s (mean over actuators)" if np.isfinite(t_est)
@@ -122,7 +125,8 @@ def evaluate_claims(results: dict) -> list[Claim]:
         e_full < e_tdc)
     x1 = np.abs(full["stroke_estimate_error"][full.times("stroke_estimate_error") >= 1.0])
     add("5a", "FAPC+RPC: |x~1| stays within 1.2 mm after the transient (t ≥ 1 s)",
-        "within 1.2 mm (Fig. 24)", f"max {1e3 * np.max(x1):.3f} mm", np.max(x1) <= 1.2e-3)
+        "within 1.2 mm (Fig. 24)", f"max {1e3 * np.max(x1):.3f} mm" if x1.size else "run < 1 s",
+        np.max(x1) <= 1.2e-3 if x1.size else None)
     add("5b", "FAPC+RPC: maximum position error ≈ 3 mm (experiment)", "3 mm (Figs. 22-23)",
         f"{mf['max_peak_error_mm']:.2f} mm", _approx(mf["max_peak_error_mm"], 3.0))
     add("6a", "observer SMC without compensator: peak position error ≈ 10 mm", "≈ 10 mm (Fig. 26)",
