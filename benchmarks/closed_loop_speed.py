@@ -1,0 +1,80 @@
+"""Speed of the full closed loop against the bare plant, measured in the same run.
+
+For each plant time step (default: the scenario's), prints the real-time factor
+(simulated time / wall time) of
+
+* the bare plant: the Drake MultibodyPlant with a constant actuation input (the
+  static holding forces), nothing else;
+* the full closed loop of ``stewart_fapc.diagram`` (observer SMC + FAPC + RPC,
+  every block, every tick logger), the block chain and the fused controller;
+
+and their ratio. Runs alternate and the best of ``--repeats`` is kept, so the
+ratio is robust to a shared, noisy machine.
+
+    .venv/bin/python benchmarks/closed_loop_speed.py [--duration 4] [--steps 0.001 0.005]
+"""
+
+import argparse
+import copy
+import time
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from stewart_fapc import kinematics, model
+from stewart_fapc.config import load_scenario
+from stewart_fapc.diagram import build_closed_loop
+from stewart_fapc.plant import add_stewart_platform, set_platform_pose
+
+
+def bare_plant_rtf(scenario, duration):
+    builder = DiagramBuilder()
+    platform = add_stewart_platform(builder, scenario)
+    home = kinematics.home_pose(scenario.geometry)
+    source = builder.AddSystem(ConstantVectorSource(model.static_leg_forces(home, scenario)))
+    builder.Connect(source.get_output_port(), platform.actuation_input_port)
+    simulator = Simulator(builder.Build())
+    context = simulator.get_mutable_context()
+    set_platform_pose(platform, platform.plant.GetMyMutableContextFromRoot(context), home)
+    simulator.Initialize()
+    start = time.perf_counter()
+    simulator.AdvanceTo(duration)
+    return duration / (time.perf_counter() - start)
+
+
+def closed_loop_rtf(scenario, duration):
+    loop = build_closed_loop(scenario, duration)
+    simulator = Simulator(loop.diagram)
+    context = simulator.get_mutable_context()
+    loop.set_initial_state(context)
+    simulator.Initialize()
+    start = time.perf_counter()
+    simulator.AdvanceTo(duration)
+    return duration / (time.perf_counter() - start)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=4.0)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--steps", type=float, nargs="*", default=None,
+                        help="plant time steps, s [default: the scenario's]")
+    args = parser.parse_args()
+    base = load_scenario()
+    steps = args.steps or [base.plant.time_step]
+    print(f"{'step ms':>8} {'bare RTF':>9} {'loop RTF':>9} {'ratio':>6}")
+    for step in steps:
+        scenario = copy.deepcopy(base)
+        scenario.plant.time_step = step
+        bare, loop = [], []
+        for _ in range(args.repeats):
+            bare.append(bare_plant_rtf(scenario, args.duration))
+            loop.append(closed_loop_rtf(scenario, args.duration))
+        b, c = max(bare), max(loop)
+        print(f"{1e3 * step:8.2f} {b:9.2f} {c:9.2f} {c / b:6.2f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
