@@ -112,7 +112,8 @@ class ClosedLoop:
 
 
 def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
-                      log_plant_rate: bool = False, meshcat=None) -> ClosedLoop:
+                      log_plant_rate: bool = False, meshcat=None,
+                      compensator=None) -> ClosedLoop:
     """Build the closed-loop diagram of ``scenario`` (validated first).
 
     ``log_plant_rate`` adds a Drake logger of the true stroke rates at every
@@ -120,6 +121,10 @@ def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
     ``actual_perturbation`` independently).
     ``meshcat`` (a ``pydrake.geometry.Meshcat``) adds a ``MeshcatVisualizer``
     of the platform's illustration geometry.
+    ``compensator``: a user's compensator System with the common compensator
+    ports, used instead of ``scenario.compensator`` (see
+    :func:`~stewart_fapc.blocks.controllers.add_controller`; a new instance per
+    diagram).
 
     The reference is checked against the stroke limits over ``duration``
     (default ``scenario.duration``) before anything is built: a reference
@@ -157,7 +162,8 @@ def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
     builder.Connect(stroke_acceleration.get_output_port(),
                     perturbation.GetInputPort("stroke_acceleration"))
     pose_monitor = builder.AddNamedSystem("pose_from_strokes", PoseFromStrokes(scenario.geometry))
-    handles = add_controller(builder, control, scenario.controller, scenario.compensator,
+    handles = add_controller(builder, control, scenario.controller,
+                             scenario.compensator if compensator is None else compensator,
                              force_limit=force_limit, fan_ranges=fan_ranges,
                              reference=trajectories.TickTable(trajectory, h, duration))
 
@@ -197,7 +203,7 @@ def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
     loggers = {name: add_tick_logger(builder, port, f"log_{name}", h)
                for name, port in ports.items()}
     diagram = builder.Build()
-    diagram.set_name(f"stewart_fapc[{scenario.controller}, {scenario.compensator}]")
+    diagram.set_name(f"stewart_fapc[{scenario.controller}, {handles.compensator}]")
     return ClosedLoop(diagram=diagram, scenario=scenario, platform=platform, controller=handles,
                       trajectory=trajectory, loggers=loggers,
                       systems={**systems, "actuator": actuator, "leg_sensor": legs, "stroke_sensor": lvdt,

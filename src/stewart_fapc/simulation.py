@@ -89,17 +89,20 @@ def derived_signals(loop: ClosedLoop, signals: dict) -> dict:
 
 
 def simulate(scenario: config.Scenario, duration: float | None = None,
-             meshcat=None) -> SimulationResult:
+             meshcat=None, compensator=None) -> SimulationResult:
     """Build, initialise and simulate the scenario's closed loop for ``duration`` s
     (default ``scenario.duration``); returns a :class:`SimulationResult`.
 
     ``meshcat``: a ``pydrake.geometry.Meshcat`` to draw the platform in (start
     a recording on it first to animate the run afterwards).
+    ``compensator``: a user's compensator System (common compensator ports)
+    instead of ``scenario.compensator``, see :func:`build_closed_loop`;
+    ``metrics["compensator"]`` then names it.
     """
     scenario = copy.deepcopy(scenario)
     if duration is not None:
         scenario.duration = float(duration)
-    loop = build_closed_loop(scenario, meshcat=meshcat)
+    loop = build_closed_loop(scenario, meshcat=meshcat, compensator=compensator)
     signals, wall = run_closed_loop(loop, scenario.duration)
     signals.update(derived_signals(loop, signals))
     for name, signal in signals.items():
@@ -109,14 +112,14 @@ def simulate(scenario: config.Scenario, duration: float | None = None,
             raise SimulationError(f"signal {name!r} component {col + 1} is not finite at "
                                   f"t = {signal.times[row]:.4f} s")
     t = signals["tracking_error"].times
-    has_estimate = scenario.controller == "observer-smc" and scenario.compensator != "none"
+    has_estimate = scenario.controller == "observer-smc" and loop.controller.compensator != "none"
     result_metrics = metrics.compute_metrics(
         t, signals["tracking_error"].values, signals["control_force"].values,
         signals["actual_perturbation"].values if has_estimate else None,
         signals["perturbation_estimate"].values if has_estimate else None)
     result_metrics["real_time_factor"] = scenario.duration / wall
     result_metrics["controller"] = scenario.controller
-    result_metrics["compensator"] = scenario.compensator
+    result_metrics["compensator"] = loop.controller.compensator
     result_metrics["preset"] = scenario.preset
     result_metrics["duration_s"] = scenario.duration
     return SimulationResult(scenario=scenario, signals=signals, metrics=result_metrics,

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.common.value import Value
-from pydrake.systems.framework import LeafSystem, ValueProducer
+from pydrake.systems.framework import LeafSystem, System, ValueProducer
 from pydrake.systems.primitives import PassThrough
 
 from stewart_fapc.blocks._common import (
@@ -33,7 +33,7 @@ from stewart_fapc.blocks._common import (
     initial_stroke_vector,
     own_context,
 )
-from stewart_fapc.blocks.compensators import make_compensator
+from stewart_fapc.blocks.compensators import COMPENSATOR_INPUTS, make_compensator
 from stewart_fapc.blocks.observer import SlidingStateObserver
 from stewart_fapc.blocks.timing import DEFAULT_LEAD, CommandHold, TickReference
 from stewart_fapc.laws.observer import SlidingObserverLaw
@@ -297,7 +297,13 @@ def add_controller(builder, control_params, controller="observer-smc", compensat
         builder: a ``DiagramBuilder``.
         control_params: a ``config.ControlParams`` (one preset).
         controller: "observer-smc" or "conventional-smc".
-        compensator: one of ``config.COMPENSATORS`` ("none" for the conventional SMC).
+        compensator: one of ``config.COMPENSATORS`` ("none" for the conventional SMC),
+            or a user's compensator: a System with the common compensator ports
+            (:data:`~stewart_fapc.blocks.compensators.COMPENSATOR_INPUTS` in,
+            ``perturbation_estimate`` out, size 6 each; observer SMC, block chain only).
+            Its ``perturbation_estimate`` must not depend directly on ``control_force``
+            or ``nominal_control`` (algebraic loop); a ``set_initial_state(context,
+            measured_stroke)`` method, if it has one, is called like the built-in ones'.
         force_limit: |u| <= force_limit, e.g. K_sv * valve_limit (scalar or (6,)), N;
             None: no limit. The observer is driven with the saturated command.
         fan_ranges: (X1 m, X2 m/s) where the preset's fan ranges are None (note §14.6).
@@ -313,9 +319,13 @@ def add_controller(builder, control_params, controller="observer-smc", compensat
     Returns:
         :class:`ControllerHandles`.
     """
-    check_combination(controller, compensator)
     period = float(control_params.period)
     n = len(control_params.nominal.mass)
+    custom = None if isinstance(compensator, str) else compensator
+    if custom is not None:
+        compensator = _check_custom_compensator(custom, controller, fused, n)
+    else:
+        check_combination(controller, compensator)
     if fused:
         return _add_fused_controller(builder, control_params, controller, compensator,
                                      force_limit, fan_ranges, reference, lead, initial_stroke,
@@ -337,7 +347,7 @@ def add_controller(builder, control_params, controller="observer-smc", compensat
         smc = builder.AddNamedSystem(f"{name}_observer_smc", ObserverSmc(control_params,
                                                                           force_limit))
         compensator_system = builder.AddNamedSystem(
-            f"{name}_compensator",
+            f"{name}_compensator", custom if custom is not None else
             make_compensator(compensator, control_params, fan_ranges, initial_stroke))
         for system in (observer, smc, compensator_system):
             builder.Connect(measured.get_output_port(), system.GetInputPort("measured_stroke"))
@@ -356,7 +366,7 @@ def add_controller(builder, control_params, controller="observer-smc", compensat
             signals[key] = observer.GetOutputPort(key)
         signals["perturbation_estimate"] = compensator_system.GetOutputPort(
             "perturbation_estimate")
-        for part in check_combination(controller, compensator):
+        for part in (() if custom is not None else check_combination(controller, compensator)):
             key = "tdc" if part.startswith("tdc") else part
             port_name = f"{part}_estimate"
             signals[f"{key}_estimate"] = (compensator_system.GetOutputPort(port_name)
@@ -378,6 +388,31 @@ def add_controller(builder, control_params, controller="observer-smc", compensat
         desired_acceleration=smc.GetInputPort("desired_acceleration"),
         command=hold.get_output_port(), smc=smc, hold=hold, observer=observer,
         compensator_system=compensator_system, reference_source=source, signals=signals)
+
+
+def _check_custom_compensator(system, controller, fused, n) -> str:
+    """Check a user's compensator System (see :func:`add_controller`); returns its name."""
+    if not isinstance(system, System):
+        raise TypeError(f"compensator: expected a name or a Drake System with the common "
+                        f"compensator ports, got {type(system).__name__}")
+    label = system.get_name() or type(system).__name__
+    if controller != "observer-smc":
+        raise ValueError(f"compensator {label!r}: a compensator System needs the observer "
+                         f"SMC, got controller {controller!r}")
+    if fused:
+        raise ValueError(f"compensator {label!r}: a compensator System needs the block "
+                         "chain (fused=False)")
+    for port_name, has, get in (
+            [(p, system.HasInputPort, system.GetInputPort) for p in COMPENSATOR_INPUTS]
+            + [("perturbation_estimate", system.HasOutputPort, system.GetOutputPort)]):
+        if not has(port_name):
+            raise ValueError(f"compensator {label!r}: missing port {port_name!r}; a "
+                             f"compensator needs inputs {list(COMPENSATOR_INPUTS)} and the "
+                             "output 'perturbation_estimate'")
+        if get(port_name).size() != n:
+            raise ValueError(f"compensator {label!r}: port {port_name!r} has size "
+                             f"{get(port_name).size()}, expected {n}")
+    return label
 
 
 def _add_fused_controller(builder, params, controller, compensator, force_limit, fan_ranges,
