@@ -7,7 +7,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 OUT    ?= results/reproduce
 
-.PHONY: test reproduce install benchmark clean
+.PHONY: test reproduce install browser benchmark clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -17,11 +17,19 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-test: $(STAMP)
+test: $(STAMP) browser
 	$(PY) -m pytest -q
 
 reproduce: $(STAMP)
 	$(VENV)/bin/stewart-fapc reproduce --out $(OUT)
+
+# Headless Chromium for tests/test_animation.py (Debian's package), installed when missing.
+# Needs root; otherwise it says so and that test skips (under CI it fails instead).
+browser:
+	@if command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1; then :; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; \
+	else echo "note: chromium is missing and this is not root: the browser test will skip"; fi
 
 benchmark: $(STAMP)
 	for script in benchmarks/*.py; do $(PY) $$script || exit 1; done

@@ -31,6 +31,9 @@ def _load(scenario_path, controller=None, compensator=None, preset=None, duratio
                                      compensator or scenario.compensator, preset)
 
 
+ANIMATION_HELP = ("also write animation.html: a self-contained 3D replay of the run (Meshcat, "
+                  "opens offline in any browser; ~2.3 MB + ~0.05 MB per simulated s)")
+
 # Kept literal so that --help needs no Drake import; a test checks them against config.
 CONTROLLERS = ("observer-smc", "conventional-smc")
 COMPENSATORS = ("none", "fapc", "rpc", "fapc+rpc", "tdc", "tdc-literal")
@@ -47,14 +50,21 @@ COMPENSATORS = ("none", "fapc", "rpc", "fapc+rpc", "tdc", "tdc-literal")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False),
               help="output folder")
 @click.option("--no-figures", is_flag=True, help="skip the PNG figures")
-def simulate_command(scenario_path, controller, compensator, preset, duration, out_dir, no_figures):
+@click.option("--animation", is_flag=True, help=ANIMATION_HELP)
+def simulate_command(scenario_path, controller, compensator, preset, duration, out_dir, no_figures,
+                     animation):
     """Simulate one closed loop; write metrics.json, signals.npz/.csv, scenario.yaml, figures."""
     from stewart_fapc import config, kinematics, trajectories
     from stewart_fapc.simulation import SimulationError, simulate
 
     try:
         scenario = _load(scenario_path, controller, compensator, preset, duration)
-        result = simulate(scenario)
+        if animation:
+            from stewart_fapc.animation import write_animation_html
+
+            result = write_animation_html(scenario, os.path.join(out_dir, "animation.html")).result
+        else:
+            result = simulate(scenario)
     except (config.ConfigError, kinematics.KinematicsError, trajectories.ReferenceError,
             SimulationError) as error:
         _fail(error)
@@ -75,7 +85,8 @@ def simulate_command(scenario_path, controller, compensator, preset, duration, o
                f"{scenario.duration:g} s: peak |e| {m['max_peak_error_mm']:.3f} mm, settled RMS "
                f"{m['mean_settled_rms_error_mm']:.3f} mm, chattering {m['mean_chattering_N']:.1f} N, "
                f"real-time factor {m['real_time_factor']:.2f}")
-    click.echo(f"wrote {', '.join(str(p) for p in paths.values())}")
+    click.echo(f"wrote {', '.join(str(p) for p in paths.values())}"
+               + (f", {os.path.join(out_dir, 'animation.html')}" if animation else ""))
 
 
 @main.command("ablate")
@@ -115,7 +126,10 @@ def ablate_command(scenario_path, presets, duration, jobs, out_dir):
 @click.option("--scenario", "scenarios", multiple=True,
               help="scenario(s) [default: simulation and experiment-like]")
 @click.option("--preset", "presets", multiple=True, help="preset(s) [default: default and paper]")
-def reproduce_command(out_dir, duration, jobs, scenarios, presets):
+@click.option("--animation", is_flag=True,
+              help=ANIMATION_HELP + "; re-simulates the proposed scheme (observer SMC + FAPC+RPC) "
+                   "on the first scenario and preset")
+def reproduce_command(out_dir, duration, jobs, scenarios, presets, animation):
     """Paper figure analogues (Figs 11-28) and claims.md, both presets and scenarios."""
     from stewart_fapc import config, reproduction
 
@@ -125,6 +139,20 @@ def reproduce_command(out_dir, duration, jobs, scenarios, presets):
             scenarios=scenarios or reproduction.SCENARIOS, presets=presets or reproduction.PRESETS)
     except config.ConfigError as error:
         _fail(error)
+    if animation:
+        from stewart_fapc import ablation, kinematics, trajectories
+        from stewart_fapc.animation import write_animation_html
+        from stewart_fapc.simulation import SimulationError
+
+        try:
+            proposed = ablation.variant_scenario(
+                config.load_scenario((scenarios or reproduction.SCENARIOS)[0]), "observer-smc",
+                "fapc+rpc", (presets or reproduction.PRESETS)[0])
+            write_animation_html(proposed, os.path.join(out_dir, "animation.html"), duration)
+        except (config.ConfigError, kinematics.KinematicsError, trajectories.ReferenceError,
+                SimulationError) as error:
+            _fail(error)
+        click.echo(f"wrote {os.path.join(out_dir, 'animation.html')}")
     for (scenario, preset), claims in summary["claims"].items():
         held = sum(c.holds is True for c in claims)
         click.echo(f"{scenario} / {preset}: {held} of {len(claims)} claims hold")
