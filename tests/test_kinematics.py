@@ -161,3 +161,12 @@ def test_leg_motion_is_consistent_with_jacobian_and_differences(geometry):
         numeric = (kin.inverse_kinematics(path(h), geometry) - 2 * L
                    + kin.inverse_kinematics(path(-h), geometry)) / h**2
         np.testing.assert_allclose(Ldd, numeric, atol=1e-5)
+
+
+def test_batch_fk_matches_single(geometry):
+    poses = random_poses(geometry, 50, seed=8)
+    lengths = kin.inverse_kinematics(poses, geometry)
+    batch = kin.forward_kinematics_batch(lengths, geometry)
+    np.testing.assert_allclose(batch, poses, atol=1e-9)
+    with pytest.raises(kin.KinematicsError, match=r"did not converge for sample \d+: residual"):
+        kin.forward_kinematics_batch(lengths + 0.2, geometry, max_iterations=2)

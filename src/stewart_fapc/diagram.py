@@ -28,8 +28,13 @@ Timing within a tick (h = 10 ms, plant step dt | h):
   tick-k values (they read the held x_m(t_k), not the moved plant).
 
 Every signal is logged once per control tick by a named
-:class:`~stewart_fapc.blocks.timing.TickLogger`; ``ClosedLoop.loggers`` maps
-names to them. See :data:`SIGNALS` for names and units.
+Drake logger (``LogVectorOutput``, period h: it publishes at t_k, before the
+updates of t_k, like :class:`~stewart_fapc.blocks.timing.TickLogger`);
+``ClosedLoop.loggers`` maps names to them. See :data:`SIGNALS` for names and
+units. The pose from forward kinematics of the measured strokes
+(``measured_pose``) is computed after the run from the logged strokes
+(vectorised Newton, :func:`stewart_fapc.kinematics.forward_kinematics_batch`),
+which keeps it out of the timed loop.
 """
 
 from __future__ import annotations
@@ -43,8 +48,7 @@ from pydrake.systems.primitives import LogVectorOutput, MatrixGain
 from stewart_fapc import config, kinematics, trajectories
 from stewart_fapc.blocks.controllers import ControllerHandles, add_controller
 from stewart_fapc.blocks.perturbation import ActualPerturbation
-from stewart_fapc.blocks.sensors import PoseFromStrokes, StrokeSensor, ValveDriver
-from stewart_fapc.blocks.timing import TickLogger, add_tick_logger
+from stewart_fapc.blocks.sensors import StrokeSensor, ValveDriver
 from stewart_fapc.hydraulics import HydraulicActuator
 from stewart_fapc.plant import (StewartPlatform, add_constraint_gap, add_leg_sensor,
                                 add_stewart_platform, set_platform_pose)
@@ -88,7 +92,7 @@ class ClosedLoop:
     platform: StewartPlatform
     controller: ControllerHandles
     trajectory: trajectories.PoseTrajectory
-    loggers: dict[str, TickLogger] = field(default_factory=dict)
+    loggers: dict[str, object] = field(default_factory=dict)  # name -> VectorLogSink
     systems: dict[str, object] = field(default_factory=dict)
 
     def set_initial_state(self, root_context, pose=None) -> None:
@@ -161,7 +165,6 @@ def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
                     stroke_acceleration.get_input_port())
     builder.Connect(stroke_acceleration.get_output_port(),
                     perturbation.GetInputPort("stroke_acceleration"))
-    pose_monitor = builder.AddNamedSystem("pose_from_strokes", PoseFromStrokes(scenario.geometry))
     handles = add_controller(builder, control, scenario.controller,
                              scenario.compensator if compensator is None else compensator,
                              force_limit=force_limit, fan_ranges=fan_ranges,
@@ -169,7 +172,6 @@ def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
 
     builder.Connect(legs.GetOutputPort("stroke"), lvdt.GetInputPort("true_stroke"))
     builder.Connect(lvdt.GetOutputPort("measured_stroke"), handles.measured_stroke)
-    builder.Connect(lvdt.GetOutputPort("measured_stroke"), pose_monitor.GetInputPort("measured_stroke"))
     builder.Connect(handles.command, dac.GetInputPort("control_force"))
     builder.Connect(dac.GetOutputPort("valve_command"), actuator.GetInputPort("valve_command"))
     builder.Connect(legs.GetOutputPort("stroke_rate"), actuator.GetInputPort("stroke_rate"))
@@ -184,7 +186,6 @@ def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
         "valve_command": dac.GetOutputPort("valve_command"),
         "actuator_force": actuator.GetOutputPort("actuator_force"),
         "actual_perturbation": perturbation.GetOutputPort("perturbation"),
-        "measured_pose": pose_monitor.GetOutputPort("measured_pose"),
         "constraint_gap": gap.GetOutputPort("constraint_gap"),
         "plant_state": platform.state_output_port,
     }
@@ -200,12 +201,15 @@ def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
         from pydrake.geometry import MeshcatVisualizer
 
         MeshcatVisualizer.AddToBuilder(builder, platform.scene_graph, meshcat)
-    loggers = {name: add_tick_logger(builder, port, f"log_{name}", h)
-               for name, port in ports.items()}
+    loggers = {}
+    for name, port in ports.items():
+        # Drake's (C++) logger publishes at t_k before the updates of t_k: see the docstring.
+        loggers[name] = LogVectorOutput(port, builder, publish_period=h)
+        loggers[name].set_name(f"log_{name}")
     diagram = builder.Build()
     diagram.set_name(f"stewart_fapc[{scenario.controller}, {handles.compensator}]")
     return ClosedLoop(diagram=diagram, scenario=scenario, platform=platform, controller=handles,
                       trajectory=trajectory, loggers=loggers,
                       systems={**systems, "actuator": actuator, "leg_sensor": legs, "stroke_sensor": lvdt,
                                "valve_driver": dac, "actual_perturbation": perturbation,
-                               "pose_from_strokes": pose_monitor, "constraint_gap": gap})
+                               "constraint_gap": gap})

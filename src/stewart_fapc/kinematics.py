@@ -283,3 +283,36 @@ def leg_motion(pose, pose_velocity, pose_acceleration, geometry: GeometryLike):
     if single:
         return L[0], Ld[0], Ldd[0]
     return L, Ld, Ldd
+
+
+def forward_kinematics_batch(lengths, geometry: GeometryLike, initial_guess=None,
+                             tolerance: float = 1e-11, max_iterations: int = 30) -> np.ndarray:
+    """:func:`forward_kinematics` for many samples at once (N, 6) -> (N, 6).
+
+    All samples iterate together (vectorised Newton-Raphson); ``initial_guess``
+    (N, 6) defaults to home. Raises :class:`KinematicsError` naming the first
+    sample that does not converge.
+    """
+    L = np.asarray(lengths, dtype=float)
+    if L.ndim != 2 or L.shape[1] != NUM_LEGS:
+        raise KinematicsError(f"lengths must have shape (N, 6); got {L.shape}")
+    if not np.all(np.isfinite(L)):
+        raise KinematicsError(f"lengths contain a non-finite value (sample "
+                              f"{int(np.argwhere(~np.isfinite(L))[0][0])})")
+    q = (np.tile(home_pose(geometry), (len(L), 1)) if initial_guess is None
+         else np.array(initial_guess, dtype=float).reshape(len(L), 6))
+    for _ in range(max_iterations):
+        f = inverse_kinematics(q, geometry) - L
+        residual = np.max(np.abs(f), axis=1)
+        active = residual >= tolerance
+        if not np.any(active):
+            return q
+        J = _jacobian_batch(q[active], geometry)
+        q[active] -= np.linalg.solve(J, f[active][..., None])[..., 0]
+    f = inverse_kinematics(q, geometry) - L
+    residual = np.max(np.abs(f), axis=1)
+    if np.any(residual >= tolerance):
+        n = int(np.argmax(residual))
+        raise KinematicsError(f"forward kinematics did not converge for sample {n}: residual "
+                              f"{residual[n]:.3g} m after {max_iterations} iterations")
+    return q

@@ -21,7 +21,7 @@ import time
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from stewart_fapc import config, metrics
+from stewart_fapc import config, kinematics, metrics
 from stewart_fapc.diagram import SIGNALS, ClosedLoop, build_closed_loop
 from stewart_fapc.results import Signal, SimulationResult
 
@@ -85,6 +85,10 @@ def derived_signals(loop: ClosedLoop, signals: dict) -> dict:
         plant.SetPositionsAndVelocities(scratch, state)
         poses[k] = loop.platform.platform_pose(scratch)
     add("platform_pose", poses, "m, rad", "true pose [u v w alpha beta gamma] of the plant")
+    geometry = loop.scenario.geometry
+    lengths = kinematics.home_lengths(geometry) + signals["measured_stroke"].values
+    add("measured_pose", kinematics.forward_kinematics_batch(lengths, geometry, initial_guess=poses),
+        "m, rad", "pose by forward kinematics of the measured strokes x_m")
     return out
 
 
