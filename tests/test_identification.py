@@ -348,13 +348,13 @@ def plant_report():
     (5.12 s), T_w = 2.5 s (the default is 2**13 samples, 3 periods, T_w = 3 s)."""
     experiment = ident.PlantExperiment(tsp=TspParams(length_exponent=9), fit=FitParams(window=2.5),
                                        periods=1)
-    started = time.perf_counter()
+    started = time.process_time()  # CPU time: what the run costs, not what the neighbours take
     report = ident.identify_plant(config.load_scenario(), experiment)
-    return report, time.perf_counter() - started
+    return report, time.process_time() - started
 
 
 def test_plant_identification_of_all_six_actuators(plant_report):
-    report, wall = plant_report
+    report, cpu = plant_report
     assert [r.actuator for r in report.results] == [1, 2, 3, 4, 5, 6]
     implied = {row["actuator"]: row for row in report.implied}
     for r in report.results:
@@ -363,7 +363,7 @@ def test_plant_identification_of_all_six_actuators(plant_report):
         assert abs(r.zeta / ref["zeta"] - 1) < 0.10, (r.actuator, r.zeta, ref["zeta"])
         assert r.fit.cross_correlation > 0.95
     assert report.settings["max_abs_valve_command"] < config.load_scenario().actuator.valve_limit
-    assert wall < 60.0, f"six-actuator identification took {wall:.1f} s"
+    assert cpu < 60.0, f"six-actuator identification took {cpu:.1f} s of CPU time"
 
 
 def test_plant_record_round_trips_through_csv(plant_report, tmp_path):

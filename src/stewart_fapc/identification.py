@@ -24,12 +24,33 @@ starting with ``#`` are comments. Columns (case-insensitive):
 * or pairs ``reference_j``, ``response_j`` (j in 1..6, any subset): one
   experiment per actuator on a common time base starting at the first row.
 
+Other columns are ignored.
+
 ``reference`` is the position reference r[n] (m) of the proportional loop,
 ``response`` the measured stroke y[n] (m, any constant offset), sampled at the
 instant r[n] is applied (note §10 step 2). The record starts at the start of a
 signal period and holds P >= 1 whole periods of N samples (trailing samples
 are ignored). With P >= 2 the first period is discarded as the transient and
 the others are averaged; with P = 1 the record must start at rest.
+
+The plant experiment (:func:`identify_plant`). Each actuator j is in the loop
+``U_A = K_p (r_j - x_j) + U_ff`` (``K_p = K_p K_sv / K_sv``; ``U_ff`` the gravity
+feed-forward that holds home, a constant that only sets the operating point).
+The P law runs at every plant step (1 ms, like an analog servo amplifier,
+:class:`PositionLoop`); the reference is a 10 ms zero-order-hold signal
+(:class:`SampledReference`) and y[n] is the stroke at the instant r[n] starts.
+So the record matches the ZOH discretisation of the continuous loop, the
+fit's ``loop="continuous"`` model. (A P law in the 10 ms computer is the
+``"sampled"`` model, for hardware that works that way; fitting it with the
+continuous model lowers zeta by about w_n h / 4.) ``excitation="single"`` plays
+the signal on one actuator while the five others hold reference 0 (the
+issue's protocol); ``"common"`` plays it on all six at once (heave).
+
+What the plant's parameters imply (:func:`implied_loop`): the loops are
+coupled by the platform and softened by gravity, so a single actuator's loop is
+not second order; the implied values are those of the same experiment and fit
+run on the loops linearised about home (``hydraulics.linearised_p_loop``);
+for the "common" excitation also the exact heave-mode values.
 """
 
 from __future__ import annotations
@@ -75,9 +96,11 @@ PERIODICITY_TOLERANCE = 1e-3
 
 __all__ = [
     "ActuatorIdentification", "IdentificationError", "IdentificationReport", "PlantExperiment",
-    "Record", "apply_identified_nominal", "identify_plant", "identify_record", "identify_response",
-    "implied_loop", "load_identification", "read_record_csv", "simulate_second_order_loop",
-    "steady_period", "write_record_csv", "write_report", "write_test_signal_csv",
+    "PositionLoop", "Record", "SampledReference", "apply_identified_nominal", "experiment_references",
+    "figures", "identify_csv", "identify_plant", "identify_record", "identify_response", "implied_loop",
+    "load_identification", "proportional_valve_command", "read_record_csv", "run_plant_experiment",
+    "simulate_linearised_loops", "simulate_second_order_loop", "steady_period", "write_record_csv",
+    "write_report", "write_test_signal_csv",
 ]
 
 
@@ -252,7 +275,7 @@ def write_record_csv(path: str | os.PathLike, record: Record, comment: str = "")
         columns += [record.references[k], record.responses[k]]
     table = np.column_stack(columns)
     for row in table:
-        buffer.write(f"{row[0]:.6f}," + ",".join(f"{v:.12g}" for v in row[1:]) + "\n")
+        buffer.write(",".join(f"{v:.12g}" for v in row) + "\n")
     path = Path(path)
     config.atomic_write_text(path, buffer.getvalue())
     return path
@@ -271,7 +294,7 @@ def write_test_signal_csv(path: str | os.PathLike, params: TspParams | None = No
                  f"{periods} periods\n")
     buffer.write("time,reference\n")
     for n, value in enumerate(reference):
-        buffer.write(f"{n * h:.6f},{value:.12g}\n")
+        buffer.write(f"{n * h:.12g},{value:.12g}\n")
     path = Path(path)
     config.atomic_write_text(path, buffer.getvalue())
     return path
@@ -723,9 +746,11 @@ def run_plant_experiment(scenario: config.Scenario, references: np.ndarray, samp
     builder.Connect(loop.GetOutputPort("valve_command"), actuator.GetInputPort("valve_command"))
     builder.Connect(sensor.GetOutputPort("stroke_rate"), actuator.GetInputPort("stroke_rate"))
     builder.Connect(actuator.GetOutputPort("actuator_force"), platform.actuation_input_port)
-    # Published at t = k h, before the discrete updates at that time: the state x(k h).
-    stroke_log = LogVectorOutput(sensor.GetOutputPort("stroke"), builder, h)
-    valve_log = LogVectorOutput(loop.GetOutputPort("valve_command"), builder, h)
+    # Logged at every plant step (the state x(t_k) after the step to t_k); the samples at
+    # t0 + n h are picked below. (A periodic 10 ms publish can coincide with a plant step
+    # within rounding and be dropped, cf. RobotLocomotion/drake#10443.)
+    stroke_log = LogVectorOutput(sensor.GetOutputPort("stroke"), builder)
+    valve_log = LogVectorOutput(loop.GetOutputPort("valve_command"), builder)
     diagram = builder.Build()
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
@@ -738,12 +763,12 @@ def run_plant_experiment(scenario: config.Scenario, references: np.ndarray, samp
     wall = _time.perf_counter() - started
     log = stroke_log.FindLog(context)
     times, strokes = log.sample_times(), log.data().T
-    first = int(round(settle / h))
     n_samples = references.shape[0]
     expected = settle + np.arange(n_samples) * h
-    if strokes.shape[0] < first + n_samples or np.max(np.abs(times[first:first + n_samples] - expected)) > 1e-9:
-        raise RuntimeError("run_plant_experiment: the stroke log is not sampled at t0 + n h")
-    y = strokes[first:first + n_samples].copy()
+    index = np.searchsorted(times, expected - 0.25 * step)
+    if index[-1] >= times.size or np.max(np.abs(times[index] - expected)) > 0.25 * step:
+        raise RuntimeError("run_plant_experiment: the plant steps do not fall on t0 + n h")
+    y = strokes[index].copy()
     bad = np.argwhere(~np.isfinite(y))
     if bad.size:
         n, j = bad[0]

@@ -461,9 +461,13 @@ def fit_second_order(compressed: Compressed, kp_ksv: float,
     else:
         grid_omega = seed_omega * np.geomspace(*params.omega_span, params.grid_points)
     grid_omega = grid_omega[grid_omega < 0.9 * np.pi / h]  # below Nyquist
+    if grid_omega.size == 0:
+        raise IdentificationError(f"fit: the Bode seed w_n = {seed_omega:.4g} rad/s is above the "
+                                  f"Nyquist frequency {np.pi / h:.4g} rad/s; sample faster")
     grid_zeta = np.geomspace(*params.zeta_range, params.grid_points)
 
     target_norm = math.sqrt(float(np.dot(target, target)))
+
     def rho_row(w: float) -> np.ndarray:
         # rho for one omega_n and every zeta of the grid, batched through one irfft.
         phi, gamma, _ = discrete_model(w, grid_zeta, h, params.loop)
@@ -489,7 +493,7 @@ def fit_second_order(compressed: Compressed, kp_ksv: float,
     )
     omega_n, zeta = (float(v) for v in np.exp(result.x))
     rho = -float(result.fun)
-    if not (math.isfinite(omega_n) and math.isfinite(zeta) and math.isfinite(rho)):
+    if not (math.isfinite(omega_n) and math.isfinite(zeta) and -1.0 <= rho <= 1.0 + 1e-12):
         raise IdentificationError(f"fit: did not converge (omega_n={omega_n}, zeta={zeta}, rho={rho})")
     model_g = model_impulse_response(omega_n, zeta, compressed, params.loop)
     model_bode = model_frequency_response(omega_n, zeta, h, n, params.loop)
