@@ -143,3 +143,22 @@ def test_the_plant_loop_runs_the_per_tick_algorithm(runs, scenario, controller, 
     u = np.array([reference.step(xm[k], result["desired_stroke"][k], result["desired_rate"][k],
                                  result["desired_acceleration"][k]) for k in range(len(xm))])
     np.testing.assert_allclose(u, result["control_force"], rtol=1e-9, atol=1e-6)
+
+
+def test_orderings_of_the_paper_that_hold_here(runs):
+    """Note §11 orderings measured on the 2 s runs (the 10 s figures are in claims.md).
+
+    Asserted because they hold: 3c (the RPC lowers the peak error), 7 (the proposed scheme
+    chatters less than the observer SMC), 8 (peak ordering observer SMC > FAPC only >
+    FAPC+RPC), 2a (the proposed scheme's peak error is in the first 0.2 s) and 1c/6b (the
+    conventional SMC and the uncompensated observer SMC do not converge). Not asserted
+    because they do not hold on this plant (measured in `make reproduce`): 4 (the TDC's
+    perturbation estimate is *closer* to the actual Psi than FAPC+RPC's: 94 N vs 132 N
+    RMS, default preset), 1b/6a/3b (the peak errors differ from the paper's by more than a
+    factor of 2) and 3a (FAPC alone never converges: the observer leaves its layer).
+    """
+    from stewart_fapc.reproduction import evaluate_claims
+
+    claims = {c.number: c for c in evaluate_claims(runs)}
+    for number in ("1c", "2a", "3c", "6b", "7", "8"):
+        assert claims[number].holds, (number, claims[number].measured)

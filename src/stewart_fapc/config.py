@@ -118,8 +118,10 @@ class Actuator:
 class PlantConfig:
     """Drake MultibodyPlant settings (ball constraints need a discrete SAP plant)."""
 
-    # Plant time step, s.
-    time_step: float = 1e-3
+    # Plant time step, s. 0.5 ms: the fastest step of benchmarks/plant_step_study.py
+    # whose tracking error stays within 0.05 mm of the 0.5 ms run (1 ms: 0.12 mm
+    # over the default 10 s run); see README "Speed".
+    time_step: float = 5e-4
     # "sap" or "lagged"; both run the SAP solver that ball constraints need.
     discrete_contact_approximation: str = "sap"
     # Gravitational acceleration (magnitude, along -z of {B}), m/s^2.
