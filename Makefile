@@ -21,7 +21,7 @@ test: $(STAMP) browser
 	$(PY) -m pytest -q
 
 reproduce: $(STAMP)
-	$(VENV)/bin/stewart-fapc reproduce --out $(OUT)
+	$(VENV)/bin/stewart-fapc reproduce --animation --out $(OUT)
 
 # Headless Chromium for tests/test_animation.py (Debian's package), installed when missing.
 # Needs root; otherwise it says so and that test skips (under CI it fails instead).
