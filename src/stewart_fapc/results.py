@@ -16,8 +16,6 @@ from __future__ import annotations
 
 import io
 import json
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -25,6 +23,7 @@ import numpy as np
 from pydrake.common.yaml import yaml_dump_typed
 
 from stewart_fapc import config
+from stewart_fapc.config import atomic_write_bytes  # noqa: F401  (re-exported)
 from stewart_fapc.metrics import json_safe
 
 
@@ -102,22 +101,6 @@ class SimulationResult:
         paths["scenario"] = out / "scenario.yaml"
         config.atomic_write_text(paths["scenario"], yaml_dump_typed(self.scenario))
         return paths
-
-
-def atomic_write_bytes(path, data: bytes) -> Path:
-    """Write bytes atomically (temporary file in the same folder, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
 
 
 def load_signals(path) -> dict[str, Signal]:
