@@ -62,7 +62,6 @@ import json
 import math
 import os
 import re
-import tempfile
 import time as _time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -868,17 +867,7 @@ def _save_png(figure, path: Path) -> Path:
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
     plt.close(figure)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(buffer.getvalue())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    return config.atomic_write_bytes(path, buffer.getvalue())
 
 
 def _panels(count: int):
