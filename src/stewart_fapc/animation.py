@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from stewart_fapc import config
-from stewart_fapc.results import SimulationResult, atomic_write_bytes
+from stewart_fapc.results import SimulationResult
 
 # Camera position and view target in Drake's world frame (z up, base at z = 0), m:
 # the whole platform (base circle 1 m, top at 1.3 m, payload above) in a 4:3 view.
@@ -75,7 +75,7 @@ def record_run(scenario: config.Scenario, duration: float | None = None, meshcat
 
 def save_html(meshcat, path) -> Path:
     """Write ``meshcat.StaticHtml()`` (scene and published recording) to ``path`` atomically."""
-    return atomic_write_bytes(Path(path), meshcat.StaticHtml().encode("utf-8"))
+    return config.atomic_write_text(Path(path), meshcat.StaticHtml())
 
 
 def write_animation_html(scenario: config.Scenario, path, duration: float | None = None,
