@@ -95,3 +95,13 @@ def test_shipped_scenarios_by_name():
     assert config.load_scenario("simulation") == config.load_scenario()
     with pytest.raises(config.ConfigError, match="shipped scenario"):
         config.load_scenario("no-such-scenario")
+
+
+def test_atomic_writes_make_ordinary_readable_files(tmp_path):
+    import os
+    import stat
+
+    path = config.atomic_write_text(tmp_path / "a" / "b.txt", "hello")
+    assert path.read_text() == "hello"
+    assert os.stat(path).st_mode & stat.S_IRGRP  # not mkstemp's 0600
+    assert [p.name for p in path.parent.iterdir()] == ["b.txt"]

@@ -152,10 +152,11 @@ def test_orderings_of_the_paper_that_hold_here(runs):
     chatters less than the observer SMC), 8 (peak ordering observer SMC > FAPC only >
     FAPC+RPC), 2a (the proposed scheme's peak error is in the first 0.2 s) and 1c/6b (the
     conventional SMC and the uncompensated observer SMC do not converge). Not asserted
-    because they do not hold on this plant (measured in `make reproduce`): 4 (the TDC's
-    perturbation estimate is *closer* to the actual Psi than FAPC+RPC's: 94 N vs 132 N
-    RMS, default preset), 1b/6a/3b (the peak errors differ from the paper's by more than a
-    factor of 2) and 3a (FAPC alone never converges: the observer leaves its layer).
+    because they do not hold on this plant or not robustly (measured in `make reproduce`,
+    10 s): 4 (Psi^ of FAPC+RPC closer to Psi than the TDC's) is marginal and depends on the
+    plant step: 133 N vs 138 N RMS at 0.5 ms, 132 N vs 94 N (TDC better) at 1 ms, default
+    preset; 1b/6a/3b (the peak errors differ from the paper's by more than a factor of 2) and
+    3a (FAPC alone never converges: the observer leaves its layer).
     """
     from stewart_fapc.reproduction import evaluate_claims
 
