@@ -7,7 +7,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 OUT    ?= results/reproduce
 
-.PHONY: test reproduce install browser benchmark clean
+.PHONY: test reproduce gallery install browser benchmark clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -22,6 +22,15 @@ test: $(STAMP) browser
 
 reproduce: $(STAMP)
 	$(VENV)/bin/stewart-fapc reproduce --animation --out $(OUT)
+
+# Refresh the README's gallery and tables from a finished `make reproduce`.
+GALLERY := fig11_12_reference fig13_14_conventional_smc fig15_16_fapc_rpc_errors \
+           fig17_18_fapc_rpc_estimate_errors fig21_perturbation_vs_estimate fig28_control_input
+gallery:
+	mkdir -p docs/figures
+	for f in $(GALLERY); do cp $(OUT)/$$f.png docs/figures/; done
+	cp $(OUT)/claims.md docs/claims.md
+	cp $(OUT)/ablation.csv docs/ablation.csv
 
 # Headless Chromium for tests/test_animation.py (Debian's package), installed when missing.
 # Needs root; otherwise it says so and that test skips (under CI it fails instead).

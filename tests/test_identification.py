@@ -234,6 +234,17 @@ def test_report_files_and_table(tmp_path):
     assert not list((tmp_path / "out").glob(".*.tmp"))
 
 
+def test_figures_of_a_short_period_with_a_long_window(tmp_path):
+    """Regression: Fig. 5 used to overrun a period when the lead plus two windows exceeded N
+    (2**9 samples with a 2.5 s window), so reports of short plant tests had no figures."""
+    record = small_record((1,), p=9)
+    results = ident.identify_record(record, KP_KSV, 512, fit=FitParams(window=2.5))
+    report = ident.IdentificationReport(results=results, kp_ksv=KP_KSV, sample_period=H,
+                                        period_samples=512, source="synthetic", record=record)
+    paths = ident.write_report(report, tmp_path)
+    assert paths["fig5_equivalent_impulse_response"].read_bytes()[:4] == b"\x89PNG"
+
+
 def test_cli_generate_signal_then_identify_recorded_data(tmp_path):
     runner = CliRunner()
     signal_csv = tmp_path / "signal.csv"

@@ -63,7 +63,7 @@ def _run(scenario: config.Scenario, keep_result: bool):
 def run_variants(scenarios: list[config.Scenario], jobs: int = 1, progress: bool = True,
                  keep_results: bool = False):
     """Simulate each scenario; returns (rows, results or Nones), in input order."""
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # the console bar (tqdm.auto wants ipywidgets in notebooks)
 
     bar = tqdm(total=len(scenarios), desc="variants", disable=not progress, unit="run")
     outputs = []

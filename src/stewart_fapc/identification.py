@@ -923,7 +923,8 @@ def figures(report: IdentificationReport) -> dict:
     for ax, r in zip(axes, report.results):
         c = r.compressed
         lead = min(c.window_samples, n // 4)
-        lags = np.arange(-lead, 2 * c.window_samples)
+        # At most one period of lags: a long window on a short period must not overrun it.
+        lags = np.arange(-lead, min(2 * c.window_samples, n - lead))
         raw = np.roll(c.raw, lead)[: lags.size]
         ax.plot(lags * h, raw / h, color="0.6", lw=0.8, label="compressed (nonlinear part at lag < 0)")
         ax.plot(r.fit.lag, r.fit.impulse_response / h, lw=1.2, label="equivalent impulse response")
