@@ -43,6 +43,10 @@ def _approx(value: float, target: float) -> bool:
     return bool(np.isfinite(value) and target / FACTOR <= value <= target * FACTOR)
 
 
+def _convergence(value: float) -> str:
+    return "never within the run" if not np.isfinite(value) else f"all within 1 mm from {value:.2f} s"
+
+
 def _peak_time(result) -> float:
     """Time of the largest |e| over all actuators, s."""
     e = np.abs(result["tracking_error"])
@@ -90,7 +94,7 @@ def evaluate_claims(results: dict) -> list[Claim]:
     add("1b", "conventional SMC peak position error ≈ 10 mm", "≈ 10 mm",
         f"{mc['max_peak_error_mm']:.2f} mm", _approx(mc["max_peak_error_mm"], 10.0))
     add("1c", "conventional SMC error does not converge to zero (some actuator never stays "
-        "below 1 mm)", "does not converge", f"max convergence time {mc['max_convergence_time_s']}",
+        "below 1 mm)", "does not converge", _convergence(mc["max_convergence_time_s"]),
         not np.isfinite(mc["max_convergence_time_s"]))
     t_peak = _peak_time(full)
     add("2a", "FAPC+RPC: the peak position error occurs in 0-0.2 s", "0-0.2 s (Figs. 15-16)",
@@ -133,7 +137,7 @@ def evaluate_claims(results: dict) -> list[Claim]:
         f"{mp['max_peak_error_mm']:.2f} mm", _approx(mp["max_peak_error_mm"], 10.0))
     add("6b", "observer SMC without compensator: error does not converge (some actuator never "
         "stays below 1 mm)", "does not converge (Figs. 26-27)",
-        f"max convergence time {mp['max_convergence_time_s']}",
+        _convergence(mp["max_convergence_time_s"]),
         not np.isfinite(mp["max_convergence_time_s"]))
     add("7", "the proposed scheme chatters less than the observer SMC (RMS Δu)",
         "severe vs substantially reduced (Fig. 28)",
