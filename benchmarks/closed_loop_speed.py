@@ -18,30 +18,16 @@ import argparse
 import copy
 import time
 
-import numpy as np
+from plant_rtf import bare_plant  # the sibling script (benchmarks/ is on sys.path)
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
 
-from stewart_fapc import kinematics, model
 from stewart_fapc.config import load_scenario
 from stewart_fapc.diagram import build_closed_loop
-from stewart_fapc.plant import add_stewart_platform, set_platform_pose
 
 
 def bare_plant_rtf(scenario, duration):
-    builder = DiagramBuilder()
-    platform = add_stewart_platform(builder, scenario)
-    home = kinematics.home_pose(scenario.geometry)
-    source = builder.AddSystem(ConstantVectorSource(model.static_leg_forces(home, scenario)))
-    builder.Connect(source.get_output_port(), platform.actuation_input_port)
-    simulator = Simulator(builder.Build())
-    context = simulator.get_mutable_context()
-    set_platform_pose(platform, platform.plant.GetMyMutableContextFromRoot(context), home)
-    simulator.Initialize()
-    start = time.perf_counter()
-    simulator.AdvanceTo(duration)
-    return duration / (time.perf_counter() - start)
+    wall, _, _ = bare_plant(scenario, duration)  # benchmarks/plant_rtf.py
+    return duration / wall
 
 
 def closed_loop_rtf(scenario, duration):

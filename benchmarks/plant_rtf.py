@@ -26,7 +26,8 @@ from stewart_fapc.plant import add_stewart_platform, set_platform_pose
 DURATION = 4.0
 
 
-def bare_plant(scenario):
+def bare_plant(scenario, duration=DURATION):
+    """(wall s, CPU s, largest gap m) of the bare plant held by constant forces."""
     builder = DiagramBuilder()
     platform = add_stewart_platform(builder, scenario)
     home = kinematics.home_pose(scenario.geometry)
@@ -37,7 +38,7 @@ def bare_plant(scenario):
     set_platform_pose(platform, plant_context, home)
     simulator.Initialize()
     start, cpu = time.perf_counter(), time.process_time()
-    simulator.AdvanceTo(DURATION)
+    simulator.AdvanceTo(duration)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     return wall, cpu, float(np.max(platform.constraint_gap(plant_context)))
 
