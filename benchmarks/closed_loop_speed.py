@@ -6,7 +6,8 @@ For each plant time step (default: the scenario's), prints the real-time factor
 * the bare plant: the Drake MultibodyPlant with a constant actuation input (the
   static holding forces), nothing else;
 * the full closed loop of ``stewart_fapc.diagram`` (observer SMC + FAPC + RPC,
-  every block, every tick logger), the block chain and the fused controller;
+  every block, every tick logger), with the block chain (default) and with the
+  fused ``DigitalController`` (``build_closed_loop(..., fused=True)``);
 
 and their ratio. Runs alternate and the best of ``--repeats`` is kept, so the
 ratio is robust to a shared, noisy machine.
@@ -30,8 +31,8 @@ def bare_plant_rtf(scenario, duration):
     return duration / wall
 
 
-def closed_loop_rtf(scenario, duration):
-    loop = build_closed_loop(scenario, duration)
+def closed_loop_rtf(scenario, duration, fused=False):
+    loop = build_closed_loop(scenario, duration, fused=fused)
     simulator = Simulator(loop.diagram)
     context = simulator.get_mutable_context()
     loop.set_initial_state(context)
@@ -50,16 +51,17 @@ def main():
     args = parser.parse_args()
     base = load_scenario()
     steps = args.steps or [base.plant.time_step]
-    print(f"{'step ms':>8} {'bare RTF':>9} {'loop RTF':>9} {'ratio':>6}")
+    print(f"{'step ms':>8} {'bare RTF':>9} {'loop RTF':>9} {'ratio':>6} {'fused RTF':>10} {'ratio':>6}")
     for step in steps:
         scenario = copy.deepcopy(base)
         scenario.plant.time_step = step
-        bare, loop = [], []
+        bare, loop, fused = [], [], []
         for _ in range(args.repeats):
             bare.append(bare_plant_rtf(scenario, args.duration))
             loop.append(closed_loop_rtf(scenario, args.duration))
-        b, c = max(bare), max(loop)
-        print(f"{1e3 * step:8.2f} {b:9.2f} {c:9.2f} {c / b:6.2f}", flush=True)
+            fused.append(closed_loop_rtf(scenario, args.duration, fused=True))
+        b, c, f = max(bare), max(loop), max(fused)
+        print(f"{1e3 * step:8.2f} {b:9.2f} {c:9.2f} {c / b:6.2f} {f:10.2f} {f / b:6.2f}", flush=True)
 
 
 if __name__ == "__main__":

@@ -163,3 +163,14 @@ def test_orderings_of_the_paper_that_hold_here(runs):
     claims = {c.number: c for c in evaluate_claims(runs)}
     for number in ("1c", "2a", "3c", "6b", "7", "8"):
         assert claims[number].holds, (number, claims[number].measured)
+
+
+def test_fused_controller_gives_the_same_run(runs, scenario):
+    """build_closed_loop(fused=True): one LeafSystem runs the same per-tick algorithm."""
+    variant = ablation.variant_scenario(scenario, "observer-smc", "fapc+rpc")
+    loop = build_closed_loop(variant, duration=0.5, fused=True)
+    signals, _ = run_closed_loop(loop, 0.5)
+    chain = runs[("observer-smc", "fapc+rpc")]
+    n = len(signals["control_force"].times)
+    np.testing.assert_allclose(signals["control_force"].values, chain["control_force"][:n],
+                               rtol=1e-9, atol=1e-6)

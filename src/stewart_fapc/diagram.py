@@ -17,9 +17,10 @@ changes no wiring here.
 
 Timing within a tick (h = 10 ms, plant step dt | h):
 
-* t_k - 2e-5 s: the StrokeSensor samples x(t_k) (the plant's state is constant
-  between its steps) and holds x_m(t_k) for the tick; ActualPerturbation keeps
-  the command of the ending tick.
+* t_k - 3e-5 s: the StrokeSensor samples x(t_k) (the plant's state is constant
+  between its steps) and holds x_m(t_k) for the tick.
+* t_k - 2e-5 s: ActualPerturbation keeps the command of the ending tick (and
+  the fused ``DigitalController``, when chosen, runs its whole tick).
 * t_k - 1e-5 s: the CommandHold samples u[k], computed by the algebraic chain
   from x^[k], theta[k], x_m(t_k) and the tick-k reference.
 * t_k: the loggers record (before any update of t_k), then the plant steps
@@ -49,6 +50,7 @@ from stewart_fapc import config, kinematics, trajectories
 from stewart_fapc.blocks.controllers import ControllerHandles, add_controller
 from stewart_fapc.blocks.perturbation import ActualPerturbation
 from stewart_fapc.blocks.sensors import StrokeSensor, ValveDriver
+from stewart_fapc.blocks.timing import DEFAULT_LEAD
 from stewart_fapc.hydraulics import HydraulicActuator
 from stewart_fapc.plant import (StewartPlatform, add_constraint_gap, add_leg_sensor,
                                 add_stewart_platform, set_platform_pose)
@@ -117,7 +119,7 @@ class ClosedLoop:
 
 def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
                       log_plant_rate: bool = False, meshcat=None,
-                      compensator=None) -> ClosedLoop:
+                      compensator=None, fused: bool = False) -> ClosedLoop:
     """Build the closed-loop diagram of ``scenario`` (validated first).
 
     ``log_plant_rate`` adds a Drake logger of the true stroke rates at every
@@ -125,6 +127,9 @@ def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
     ``actual_perturbation`` independently).
     ``meshcat`` (a ``pydrake.geometry.Meshcat``) adds a ``MeshcatVisualizer``
     of the platform's illustration geometry.
+    ``fused``: run the controller as one ``DigitalController`` LeafSystem (the
+    same per-tick algorithm and handles, about 25 % less CPU) instead of the
+    chain of observer, compensator and SMC blocks (the default).
     ``compensator``: a user's compensator System with the common compensator
     ports, used instead of ``scenario.compensator`` (see
     :func:`~stewart_fapc.blocks.controllers.add_controller`; a new instance per
@@ -152,7 +157,10 @@ def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
     legs = add_leg_sensor(builder, platform)
     gap = add_constraint_gap(builder, platform)
     actuator = builder.AddNamedSystem("hydraulic_actuator", HydraulicActuator(scenario.actuator))
-    lvdt = builder.AddNamedSystem("stroke_sensor", StrokeSensor(scenario.sensors, h))
+    # The LVDT samples first (t_k - 3 lead), before the fused controller's update at
+    # t_k - 2 lead and the command hold's sample at t_k - lead.
+    lvdt = builder.AddNamedSystem("stroke_sensor",
+                                  StrokeSensor(scenario.sensors, h, lead=3 * DEFAULT_LEAD))
     dac = builder.AddNamedSystem("valve_driver", ValveDriver(scenario.actuator.spool_constant,
                                                              scenario.sensors.dac_resolution))
     perturbation = builder.AddNamedSystem("actual_perturbation", ActualPerturbation(
@@ -168,7 +176,8 @@ def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
     handles = add_controller(builder, control, scenario.controller,
                              scenario.compensator if compensator is None else compensator,
                              force_limit=force_limit, fan_ranges=fan_ranges,
-                             reference=trajectories.TickTable(trajectory, h, duration))
+                             reference=trajectories.TickTable(trajectory, h, duration),
+                             fused=fused)
 
     builder.Connect(legs.GetOutputPort("stroke"), lvdt.GetInputPort("true_stroke"))
     builder.Connect(lvdt.GetOutputPort("measured_stroke"), handles.measured_stroke)
