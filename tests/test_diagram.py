@@ -45,6 +45,14 @@ def test_every_variant_runs_finite_with_loggers_at_the_tick_rate(runs, scenario)
         assert np.max(result["constraint_gap"]) < 1e-5
 
 
+def test_measured_rate_is_the_backward_difference(runs, scenario):
+    result = runs[("conventional-smc", "none")]
+    xm, h = result["measured_stroke"], scenario.control.period
+    np.testing.assert_allclose(result["measured_rate"][5], (xm[5] - xm[4]) / h, rtol=1e-12)
+    # Ideal sensors: close to the true rate (a one-sided difference over 10 ms).
+    assert np.max(np.abs(result["measured_rate"][1:] - result["true_rate"][1:])) < 0.05
+
+
 def test_swapping_the_compensator_is_one_field(runs):
     fapc = runs[("observer-smc", "fapc")]
     tdc = runs[("observer-smc", "tdc")]

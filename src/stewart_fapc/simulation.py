@@ -7,7 +7,8 @@
 
 Derived signals (computed from the logged ones, on the tick grid):
 ``tracking_error`` = true_stroke - desired_stroke (m), ``rate_error``
-= true_rate - desired_rate (m/s), ``stroke_estimate_error`` x~1 = x^1 - x
+= true_rate - desired_rate (m/s), ``measured_rate`` (backward difference of
+the measured strokes, m/s), ``stroke_estimate_error`` x~1 = x^1 - x
 (m), ``rate_estimate_error`` x~2 = x^2 - x' (m/s; the true rate is known in
 simulation), ``perturbation_estimate_error`` Psi - Psi^ (N), and
 ``desired_pose`` (the reference pose at the ticks).
@@ -67,6 +68,10 @@ def derived_signals(loop: ClosedLoop, signals: dict) -> dict:
         "e = x - x_d")
     add("rate_error", signals["true_rate"].values - signals["desired_rate"].values, "m/s",
         "e' = x' - x_d'")
+    xm = signals["measured_stroke"].values
+    h = loop.scenario.control.period
+    add("measured_rate", np.vstack([np.zeros((1, xm.shape[1])), np.diff(xm, axis=0) / h]), "m/s",
+        "backward difference (x_m[k] - x_m[k-1]) / h, the rate the controllers use (note §14.5)")
     if "stroke_estimate" in signals:
         add("stroke_estimate_error", signals["stroke_estimate"].values - signals["true_stroke"].values,
             "m", "x~1 = x^1 - x")
