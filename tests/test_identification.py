@@ -411,3 +411,14 @@ def test_bad_experiment_settings_name_the_field():
                               (ident.PlantExperiment(tsp=TspParams(amplitude=0.0)), "tsp.amplitude")]:
         with pytest.raises(IdentificationError, match=field.replace(".", r"\.")):
             ident.identify_plant(config.load_scenario(), experiment)
+
+
+def test_cli_plant_step_is_validated(tmp_path):
+    result = CliRunner().invoke(main, ["identify", "--out", str(tmp_path), "--plant-step", "0.003"])
+    assert result.exit_code != 0 and "plant.time_step" in result.output
+
+
+def test_cli_rejects_a_window_longer_than_half_a_period_before_simulating(tmp_path):
+    result = CliRunner().invoke(main, ["identify", "--out", str(tmp_path), "--length-exponent", "9"])
+    assert result.exit_code != 0 and "window: T_w = 3.0 s is 300 samples" in result.output
+    assert "simulated" not in result.output  # rejected before the plant ran (it reports each run)

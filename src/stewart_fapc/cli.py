@@ -61,12 +61,16 @@ def demo(duration: float, scenario_path: str | None, no_feedforward: bool) -> No
                    "(P law at the sample period).")
 @click.option("--actuator", "actuators", multiple=True, type=int,
               help="Plant: actuator to identify (repeatable; default all six).")
+@click.option("--plant-step", type=float, default=None,
+              help="Plant: time step, s [default: the scenario's, 0.5 ms]; e.g. 0.001 halves the "
+                   "run time (the estimate's bias grows with the step: ~0.35 % at 0.5 ms, ~0.7 % at 1 ms).")
 @click.option("--no-figures", is_flag=True, help="Skip the PNG figures.")
 def identify(out_dir, data_path, kpksv, scenario_path, periods, length_exponent, excitation, amplitude,
-             band_edge, window, loop, actuators, no_figures) -> None:
+             band_edge, window, loop, actuators, plant_step, no_figures) -> None:
     """Identify omega_n, zeta, M_n, C_n per actuator by the signal compression method (Table 1)."""
     from stewart_fapc import identification as ident
     from stewart_fapc.config import ConfigError, load_scenario
+    from stewart_fapc import tsp
     from stewart_fapc.tsp import FitParams, TspParams
 
     try:
@@ -79,6 +83,12 @@ def identify(out_dir, data_path, kpksv, scenario_path, periods, length_exponent,
             report = ident.identify_csv(data_path, kpksv, 2 ** length_exponent, fit)
         else:
             scenario = load_scenario(scenario_path)
+            tsp.check_window(window, scenario.control.period, 2 ** length_exponent)  # before the run
+            if plant_step is not None:
+                from stewart_fapc.config import validate_scenario
+
+                scenario.plant.time_step = plant_step
+                validate_scenario(scenario)  # the step must divide the control period
             experiment = ident.PlantExperiment(
                 tsp=TspParams(length_exponent=length_exponent, amplitude=amplitude, band_edge=band_edge,
                               sample_period=scenario.control.period),

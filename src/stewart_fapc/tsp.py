@@ -178,6 +178,16 @@ class Compressed:
         return self.raw.size
 
 
+def check_window(window: float, sample_period: float, period_samples: int) -> int:
+    """Window length in samples; raises unless 2 <= T_w / h <= N / 2 (checked before a run)."""
+    window_samples = int(round(_positive_finite(window, "window") / sample_period))
+    if not 2 <= window_samples <= period_samples // 2:
+        raise IdentificationError(
+            f"window: T_w = {window} s is {window_samples} samples; need 2..N/2 = "
+            f"{period_samples // 2}")
+    return window_samples
+
+
 def compress(reference: np.ndarray, response: np.ndarray, sample_period: float,
              window: float = 3.0) -> Compressed:
     """Compress one steady period of ``response`` to r into ``g_eq`` (note §10 steps 3-4).
@@ -197,10 +207,7 @@ def compress(reference: np.ndarray, response: np.ndarray, sample_period: float,
     _check_finite(r, "reference")
     _check_finite(y, "response")
     n = r.size
-    window_samples = int(round(_positive_finite(window, "window") / h))
-    if not 2 <= window_samples <= n // 2:
-        raise IdentificationError(
-            f"window: T_w = {window} s is {window_samples} samples; need 2..N/2 = {n // 2}")
+    window_samples = check_window(window, h, n)
     spectrum_r = np.fft.rfft(r - r.mean())
     spectrum_y = np.fft.rfft(y - y.mean())
     power = np.abs(spectrum_r) ** 2
