@@ -5,7 +5,7 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from stewart_fapc.blocks.timing import CommandHold, TickReference, TickLogger, add_tick_logger
+from stewart_fapc.blocks.timing import CommandHold, TickReference, add_tick_logger
 
 H = 0.01
 
@@ -94,28 +94,17 @@ def test_tick_reference_accepts_an_object_and_reports_bad_values():
         TickReference(42, H)
 
 
-def test_tick_logger_records_each_tick_and_resets():
+def test_tick_logger_records_each_tick():
     builder = DiagramBuilder()
     reference = builder.AddSystem(TickReference(tick_index_reference, H))
     logger = add_tick_logger(builder, reference.GetOutputPort("desired_stroke"), "log", H)
-    assert isinstance(logger, TickLogger)
+    assert logger.get_name() == "log"
     simulator = Simulator(builder.Build())
     simulator.AdvanceTo(0.05)
     log = logger.FindLog(simulator.get_context())
-    np.testing.assert_allclose(log.sample_times(), np.arange(6) * H)  # ticks 0..5
+    np.testing.assert_allclose(log.sample_times(), np.arange(6) * H, atol=1e-15)  # ticks 0..5
     assert log.data().shape == (6, 6)
     np.testing.assert_allclose(log.data()[0], np.arange(6))
-    np.testing.assert_allclose(logger.data(), log.data())
-    simulator.get_mutable_context().SetTime(0.0)
-    simulator.Initialize()
-    simulator.AdvanceTo(0.02)
-    np.testing.assert_allclose(logger.FindLog(simulator.get_context()).sample_times(),
-                               [0.0, 0.01, 0.02])
-
-
-def test_tick_logger_before_a_simulation():
-    with pytest.raises(RuntimeError, match="nothing logged"):
-        TickLogger(6, H).data()
 
 
 def test_no_tick_is_lost_next_to_a_1ms_plant():

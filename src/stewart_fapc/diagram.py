@@ -29,8 +29,8 @@ Timing within a tick (h = 10 ms, plant step dt | h):
   tick-k values (they read the held x_m(t_k), not the moved plant).
 
 Every signal is logged once per control tick by a named
-Drake logger (``LogVectorOutput``, period h: it publishes at t_k, before the
-updates of t_k, like :class:`~stewart_fapc.blocks.timing.TickLogger`);
+Drake logger (:func:`~stewart_fapc.blocks.timing.add_tick_logger`: period h, it
+publishes at t_k, before the updates of t_k);
 ``ClosedLoop.loggers`` maps names to them. See :data:`SIGNALS` for names and
 units. The pose from forward kinematics of the measured strokes
 (``measured_pose``) is computed after the run from the logged strokes
@@ -50,7 +50,7 @@ from stewart_fapc import config, kinematics, trajectories
 from stewart_fapc.blocks.controllers import ControllerHandles, add_controller
 from stewart_fapc.blocks.perturbation import ActualPerturbation
 from stewart_fapc.blocks.sensors import StrokeSensor, ValveDriver
-from stewart_fapc.blocks.timing import DEFAULT_LEAD
+from stewart_fapc.blocks.timing import DEFAULT_LEAD, add_tick_logger
 from stewart_fapc.hydraulics import HydraulicActuator
 from stewart_fapc.plant import (StewartPlatform, add_constraint_gap, add_leg_sensor,
                                 add_stewart_platform, set_platform_pose)
@@ -212,9 +212,7 @@ def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
         MeshcatVisualizer.AddToBuilder(builder, platform.scene_graph, meshcat)
     loggers = {}
     for name, port in ports.items():
-        # Drake's (C++) logger publishes at t_k before the updates of t_k: see the docstring.
-        loggers[name] = LogVectorOutput(port, builder, publish_period=h)
-        loggers[name].set_name(f"log_{name}")
+        loggers[name] = add_tick_logger(builder, port, f"log_{name}", h)
     diagram = builder.Build()
     diagram.set_name(f"stewart_fapc[{scenario.controller}, {handles.compensator}]")
     return ClosedLoop(diagram=diagram, scenario=scenario, platform=platform, controller=handles,

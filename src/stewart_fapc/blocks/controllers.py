@@ -170,9 +170,9 @@ class DigitalController(LeafSystem):
     (unchanged on [t_k - 2 lead, t_k] for plant steps > 2 lead) and the tick-k
     reference (h round(t / h) is tick k there), and applied on [t_k, t_{k+1}).
     Why 2 lead and not lead: Drake handles the publish events of a time t before the
-    discrete updates of t, so a :class:`~stewart_fapc.blocks.timing.TickLogger`
-    (publishing at t_k - lead) records tick k's held values only if the tick ran
-    earlier. One Python event per tick instead of a chain of five blocks evaluated
+    discrete updates of t, so a block that holds tick-k values must update strictly
+    before t_k for the loggers at t_k to see them; in the closed loop of
+    :mod:`stewart_fapc.diagram` it also runs after the LVDT's sample at t_k - 3 lead. One Python event per tick instead of a chain of five blocks evaluated
     twice: measured 1.5-1.9x less CPU per tick than the chain (0.44 vs 0.85 ms for
     FAPC+RPC with the nominal plant on the development machine), with identical
     numbers (tests/test_equivalence.py).

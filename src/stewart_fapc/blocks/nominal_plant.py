@@ -89,7 +89,7 @@ class NominalLoop:
         diagram: the built Diagram.
         handles: the :class:`~stewart_fapc.blocks.controllers.ControllerHandles`.
         plant: the :class:`NominalActuatorPlant`.
-        loggers: name -> :class:`~stewart_fapc.blocks.timing.TickLogger` for every
+        loggers: name -> Drake ``VectorLogSink`` (:func:`~stewart_fapc.blocks.timing.add_tick_logger`) for every
             controller signal plus ``stroke``, ``rate`` (true plant state at t_k)
             and ``desired_stroke`` / ``desired_rate`` / ``desired_acceleration``.
     """
@@ -113,7 +113,7 @@ class NominalLoop:
         self.handles.set_initial_state(context, self.initial_stroke)
         simulator.Initialize()
         period = self.handles.period
-        # Tick num_ticks - 1 is recorded at (num_ticks - 1) h - lead.
+        # Tick num_ticks - 1 is recorded at (num_ticks - 1) h, before that tick's updates.
         simulator.AdvanceTo((num_ticks - 1) * period)
         result = {}
         for name, logger in self.loggers.items():
@@ -152,12 +152,12 @@ def build_nominal_loop(control_params, controller, compensator, reference, plant
     builder.Connect(handles.command, plant.GetInputPort("actuator_force"))
     loggers = {}
     for name, port in handles.signals.items():
-        loggers[name] = add_tick_logger(builder, port, f"log_{name}", period, lead)
+        loggers[name] = add_tick_logger(builder, port, f"log_{name}", period)
     loggers["stroke"] = add_tick_logger(builder, plant.GetOutputPort("stroke"), "log_stroke",
-                                        period, lead)
+                                        period)
     loggers["rate"] = add_tick_logger(builder, plant.GetOutputPort("stroke_rate"), "log_rate",
-                                      period, lead)
+                                      period)
     for name in ("desired_stroke", "desired_rate", "desired_acceleration"):
         loggers[name] = add_tick_logger(builder, handles.reference_source.GetOutputPort(name),
-                                        f"log_{name}", period, lead)
+                                        f"log_{name}", period)
     return NominalLoop(builder.Build(), handles, plant, loggers, initial_stroke)

@@ -1,4 +1,4 @@
-"""Digital-controller timing blocks: command hold, tick reference, tick logger.
+"""Digital-controller timing blocks: command hold, tick reference, tick logging.
 
 Timing design (the whole controller, see also :mod:`stewart_fapc.laws.tick`)
 --------------------------------------------------------------------------
@@ -26,15 +26,14 @@ updates on the PRE-update context, so:
   the lead, the plant step at t_k would see u[k-1] (one extra period of delay).
 * :class:`TickReference` gives x_d, x_d', x_d'' at the tick time h round(t / h)
   so that the chain sees the tick-k reference at t_k - lead and at t_k.
-* :class:`TickLogger` records its input at t_k (periodic publish, offset 0),
-  stamped with the tick time k h. Drake handles the publish events of a time t
+* :func:`add_tick_logger` adds Drake's logger (periodic publish at t_k). Drake handles the publish events of a time t
   BEFORE the discrete updates of t (checked on drake 1.51.1), so the logger sees
   the pre-update context of tick k: the chain's tick-k values (x^[k], theta[k],
   x_m(t_k)) and the hold's u[k] (sampled at t_k - lead). A logger at t_k - lead
   would instead see the hold's previous sample u[k-1] for every signal
-  downstream of the hold (valve command, actuator force). The initialization
-  publish only clears the log; the periodic publish at t = 0 records tick 0
-  after the initialization updates (the hold's first sample).
+  downstream of the hold (valve command, actuator force). The periodic publish
+  at t = 0 records tick 0 after the initialization updates (the hold's first
+  sample).
 * Choose ``lead`` (and 2 lead) off the plant's step grid: Drake can drop a periodic
   publish whose time coincides, within rounding, with another event (cf.
   RobotLocomotion/drake#10443); seen here with lead = 2 ms next to a 1 ms plant
@@ -47,8 +46,9 @@ from __future__ import annotations
 import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem, ValueProducer
+from pydrake.systems.primitives import LogVectorOutput
 
-from stewart_fapc.blocks._common import finite_input, own_context
+from stewart_fapc.blocks._common import finite_input
 from stewart_fapc.laws._validate import positive_scalar
 
 NUM_ACTUATORS = 6
@@ -156,106 +156,16 @@ class TickReference(LeafSystem):
         value.set_value(arrays)
 
 
-class TickLog:
-    """Samples recorded by a :class:`TickLogger` (like Drake's ``VectorLog``)."""
+def add_tick_logger(builder, output_port, name: str, period: float):
+    """Log ``output_port`` once per tick with Drake's ``VectorLogSink`` (named ``name``).
 
-    def __init__(self, size: int):
-        self._size = size
-        self._times: list[float] = []
-        self._data: list[np.ndarray] = []
-
-    def clear(self) -> None:
-        self._times.clear()
-        self._data.clear()
-
-    def add(self, time: float, value) -> None:
-        self._times.append(time)
-        self._data.append(np.array(value, dtype=float))
-
-    def num_samples(self) -> int:
-        return len(self._times)
-
-    def sample_times(self) -> np.ndarray:
-        """Tick times k h, shape (N,), s."""
-        return np.array(self._times)
-
-    def data(self) -> np.ndarray:
-        """Samples, shape (size, N) as Drake's loggers."""
-        if not self._data:
-            return np.zeros((self._size, 0))
-        return np.stack(self._data, axis=1)
-
-
-class TickLogger(LeafSystem):
-    """Records its input once per tick, at t_k before that tick's updates, stamped k h.
-
-    The log is cleared at initialization. Read it
-    with :meth:`FindLog` (root or own context), or with :meth:`sample_times` /
-    :meth:`data` for the log written last (after a simulation).
-
-    Ports:
-        input ``data`` (size ``size``): the signal to record (any unit).
-
-    Args:
-        size: input size.
-        period: control period h, s.
-        lead: the hold's lead, s (checked against the period; recording is at t_k).
+    Its periodic publish at t_k runs before the discrete updates of t_k (module
+    docstring), so each sample is the tick-k value; read it with
+    ``logger.FindLog(context).sample_times()`` / ``.data()`` (size x N).
     """
-
-    def __init__(self, size: int, period: float, lead: float = DEFAULT_LEAD):
-        super().__init__()
-        self.period, self.lead = _check_lead(period, lead)
-        self._size = int(size)
-        self._input = self.DeclareVectorInputPort(name="data", size=self._size)
-        self._log_entry = self.DeclareCacheEntry(
-            description="tick log",
-            value_producer=ValueProducer(allocate=lambda: Value[object](TickLog(self._size)),
-                                         calc=lambda context, value: None),
-            prerequisites_of_calc={self.nothing_ticket()})
-        self._last_log: TickLog | None = None
-        self.DeclareInitializationPublishEvent(publish=self._initialize)
-        self.DeclarePeriodicPublishEvent(period_sec=self.period, offset_sec=0.0,
-                                         publish=self._record)
-
-    def _log(self, context) -> TickLog:
-        log = self._log_entry.get_mutable_cache_entry_value(context).GetMutableValueOrThrow()
-        self._last_log = log
-        return log
-
-    def _initialize(self, context):
-        self._log(context).clear()
-
-    def _record(self, context):
-        value = self._input.Eval(context)
-        tick = round(context.get_time() / self.period)
-        self._log(context).add(tick * self.period, value)
-
-    def FindLog(self, context) -> TickLog:
-        """The log stored in ``context`` (the root context or this system's own)."""
-        own = own_context(self, context)
-        return self._log_entry.get_mutable_cache_entry_value(own).GetMutableValueOrThrow()
-
-    def sample_times(self) -> np.ndarray:
-        """Tick times of the log written last, s."""
-        return self._require_log().sample_times()
-
-    def data(self) -> np.ndarray:
-        """Data (size x N) of the log written last."""
-        return self._require_log().data()
-
-    def _require_log(self) -> TickLog:
-        if self._last_log is None:
-            raise RuntimeError(f"{self.get_name()}: nothing logged yet; run a simulation first")
-        return self._last_log
-
-
-def add_tick_logger(builder, output_port, name: str, period: float,
-                    lead: float = DEFAULT_LEAD) -> TickLogger:
-    """Add a :class:`TickLogger` named ``name`` for ``output_port`` and connect it."""
-    logger = builder.AddNamedSystem(name, TickLogger(output_port.size(), period, lead))
-    builder.Connect(output_port, logger.get_input_port())
+    logger = LogVectorOutput(output_port, builder, publish_period=period)
+    logger.set_name(name)
     return logger
 
 
-__all__ = ["CommandHold", "TickReference", "TickLogger", "TickLog", "add_tick_logger",
-           "DEFAULT_LEAD"]
+__all__ = ["CommandHold", "TickReference", "add_tick_logger", "DEFAULT_LEAD"]
