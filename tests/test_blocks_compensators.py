@@ -16,7 +16,7 @@ from stewart_fapc.blocks.compensators import (
 from stewart_fapc.laws.fuzzy import FuzzyAdaptiveNetwork
 from stewart_fapc.laws.observer import SlidingObserverLaw
 
-FAN_RANGES = (np.full(6, 0.06), np.full(6, 0.1))
+from conftest import FAN_RANGES
 RNG = np.random.default_rng(7)
 INPUTS = {
     "measured_stroke": RNG.uniform(-0.02, 0.02, 6),
@@ -26,14 +26,6 @@ INPUTS = {
     "nominal_control": RNG.uniform(-3000, 3000, 6),
 }
 INPUTS["stroke_estimate"] = INPUTS["measured_stroke"] + RNG.uniform(-0.003, 0.003, 6)
-
-
-@pytest.fixture
-def params():
-    """The default preset without its FAN ranges: these tests pass the ranges explicitly."""
-    params = config.load_preset("default")
-    params.fan.stroke_range = params.fan.rate_range = None
-    return params
 
 
 def fix_inputs(dut, context, values=INPUTS):

@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 from pydrake.systems.framework import DiagramBuilder
 
-from stewart_fapc import config
 from stewart_fapc.blocks.controllers import (
     ConventionalSmc,
     DigitalController,
@@ -15,18 +14,10 @@ from stewart_fapc.laws.observer import SlidingObserverLaw
 from stewart_fapc.laws.smc import ConventionalSmcLaw, ObserverSmcLaw
 from stewart_fapc.laws.tick import COMBINATIONS
 
-FAN_RANGES = (np.full(6, 0.06), np.full(6, 0.1))
+from conftest import FAN_RANGES
 RNG = np.random.default_rng(3)
 REFERENCE = {"desired_stroke": RNG.uniform(0, 0.05, 6), "desired_rate": RNG.normal(0, 0.1, 6),
              "desired_acceleration": RNG.normal(0, 0.5, 6)}
-
-
-@pytest.fixture
-def params():
-    """The default preset without its FAN ranges: these tests pass the ranges explicitly."""
-    params = config.load_preset("default")
-    params.fan.stroke_range = params.fan.rate_range = None
-    return params
 
 
 @pytest.mark.parametrize("form", ["general", "paper"])

@@ -8,15 +8,7 @@ from stewart_fapc.laws.observer import SlidingObserverLaw
 from stewart_fapc.laws.smc import ObserverSmcLaw
 from stewart_fapc.laws.tick import COMBINATIONS, TickController, run_reference
 
-FAN_RANGES = (np.full(6, 0.06), np.full(6, 0.1))
-
-
-@pytest.fixture
-def params():
-    """The default preset without its FAN ranges: these tests pass the ranges explicitly."""
-    params = config.load_preset("default")
-    params.fan.stroke_range = params.fan.rate_range = None
-    return params
+from conftest import FAN_RANGES
 
 
 def test_combinations_cover_every_configured_name():
