@@ -182,3 +182,19 @@ def test_fused_controller_gives_the_same_run(runs, scenario):
     n = len(signals["control_force"].times)
     np.testing.assert_allclose(signals["control_force"].values, chain["control_force"][:n],
                                rtol=1e-9, atol=1e-6)
+
+
+def test_fan_ranges_from_the_reference_when_the_preset_leaves_them_open(scenario):
+    from stewart_fapc.laws.fuzzy import fan_ranges_from_reference
+
+    open_ranges = ablation.variant_scenario(scenario, "observer-smc", "fapc")
+    open_ranges.control.fan.stroke_range = open_ranges.control.fan.rate_range = None
+    network = build_closed_loop(open_ranges, duration=2.0).controller.compensator_system.network
+    x1, x2 = fan_ranges_from_reference(trajectories.make_reference(scenario), 2.0,
+                                       scenario.control.period)
+    assert np.all(x1 > 0.005) and np.all(x2 > 0.01)  # the cue moves every leg
+    np.testing.assert_allclose(network.stroke_range, x1, rtol=1e-12)
+    np.testing.assert_allclose(network.rate_range, x2, rtol=1e-12)
+    preset = build_closed_loop(ablation.variant_scenario(scenario, "observer-smc", "fapc"),
+                               duration=2.0).controller.compensator_system.network
+    np.testing.assert_allclose(preset.stroke_range, scenario.control.fan.stroke_range)

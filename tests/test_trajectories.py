@@ -109,13 +109,6 @@ def test_bad_csv_is_rejected_clearly(tmp_path, scenario, text, message):
         trajectories.PoseSeries.from_csv(scenario.geometry, path)
 
 
-def test_fan_ranges_are_the_reference_extremes(cue):
-    X1, X2 = trajectories.fan_ranges(cue, 10.0)
-    x, v, _ = cue(np.arange(0, 10.005, 0.01))
-    np.testing.assert_allclose(X1, np.max(np.abs(x), axis=0))
-    np.testing.assert_allclose(X2, np.max(np.abs(v), axis=0))
-
-
 def test_tick_table_is_exact_at_the_ticks(cue):
     table = trajectories.TickTable(cue, period=0.01, duration=1.0)
     for k in (0, 1, 37, 100, 101, 250):  # 250: past the table, falls back

@@ -52,6 +52,7 @@ from stewart_fapc.blocks.perturbation import ActualPerturbation
 from stewart_fapc.blocks.sensors import StrokeSensor, ValveDriver
 from stewart_fapc.blocks.timing import DEFAULT_LEAD, add_tick_logger
 from stewart_fapc.hydraulics import HydraulicActuator
+from stewart_fapc.laws.fuzzy import fan_ranges_from_reference
 from stewart_fapc.plant import (StewartPlatform, add_constraint_gap, add_leg_sensor,
                                 add_stewart_platform, set_platform_pose)
 
@@ -146,10 +147,10 @@ def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
     trajectories.validate_reference(trajectory, duration, step=min(scenario.plant.time_step, 1e-3))
     control = scenario.control
     h = control.period
-    fan = control.fan
-    X1, X2 = trajectories.fan_ranges(trajectory, duration, step=h)
-    fan_ranges = (X1 if fan.stroke_range is None else fan.stroke_range,
-                  X2 if fan.rate_range is None else fan.rate_range)
+    reference = trajectories.TickTable(trajectory, h, duration)
+    # FAN normalisation from the reference only where the preset leaves it open (note §14.6).
+    fan_ranges = (fan_ranges_from_reference(reference, duration, h)
+                  if control.fan.stroke_range is None or control.fan.rate_range is None else None)
     force_limit = scenario.actuator.spool_constant * scenario.actuator.valve_limit
 
     builder = DiagramBuilder()
@@ -176,7 +177,7 @@ def build_closed_loop(scenario: config.Scenario, duration: float | None = None,
     handles = add_controller(builder, control, scenario.controller,
                              scenario.compensator if compensator is None else compensator,
                              force_limit=force_limit, fan_ranges=fan_ranges,
-                             reference=trajectories.TickTable(trajectory, h, duration),
+                             reference=reference,
                              fused=fused)
 
     builder.Connect(legs.GetOutputPort("stroke"), lvdt.GetInputPort("true_stroke"))

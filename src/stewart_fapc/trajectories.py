@@ -218,15 +218,6 @@ def validate_reference(trajectory: PoseTrajectory, duration: float, step: float 
     return times
 
 
-def fan_ranges(trajectory: PoseTrajectory, duration: float, step: float = 1e-2):
-    """FAN input normalisation X1 = max|x_d|, X2 = max|xdot_d| (note §14.6), per actuator."""
-    times = np.arange(0.0, duration + 0.5 * step, step)
-    x, v, _ = trajectory(times)
-    X1 = np.maximum(np.max(np.abs(x), axis=0), 1e-4)
-    X2 = np.maximum(np.max(np.abs(v), axis=0), 1e-4)
-    return X1, X2
-
-
 def write_pose_csv(path, times, offsets) -> None:
     """Write a pose-offset table in the format :meth:`PoseSeries.from_csv` reads (atomic)."""
     lines = [",".join(POSE_COLUMNS)]
