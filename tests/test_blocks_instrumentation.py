@@ -75,16 +75,3 @@ def test_blocks_wire_by_name():
     builder.ExportOutput(driver.GetOutputPort("valve_command"), "ua")
     diagram = builder.Build()
     assert diagram.num_input_ports() == 2 and diagram.num_output_ports() == 2
-
-
-def test_pose_from_strokes_inverts_the_kinematics():
-    from stewart_fapc import kinematics
-    from stewart_fapc.blocks.sensors import PoseFromStrokes
-    from stewart_fapc.config import Geometry
-
-    geometry = Geometry()
-    dut = PoseFromStrokes(geometry)
-    context = dut.CreateDefaultContext()
-    pose = kinematics.home_pose(geometry) + [0.02, -0.01, 0.03, 0.02, -0.03, 0.01]
-    dut.get_input_port().FixValue(context, kinematics.strokes(pose, geometry))
-    np.testing.assert_allclose(dut.get_output_port().Eval(context), pose, atol=1e-10)

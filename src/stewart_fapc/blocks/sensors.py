@@ -88,33 +88,3 @@ class ValveDriver(LeafSystem):
 
     def _calc(self, context, output: BasicVector) -> None:
         output.SetFromVector(quantise(self._gain * self._force_port.Eval(context), self._step))
-
-
-class PoseFromStrokes(LeafSystem):
-    """Platform pose from measured strokes by forward kinematics (note §2.4).
-
-    Input ``measured_stroke`` (6, m from mid-stroke); output ``measured_pose``
-    (6: m, m, m, rad, rad, rad, Bryant). Newton-Raphson warm-started from the
-    previous solution (a monitoring signal: the controllers work in actuator
-    space and do not need it).
-    """
-
-    def __init__(self, geometry):
-        super().__init__()
-        from stewart_fapc import kinematics
-
-        self._kinematics = kinematics
-        self._geometry = geometry
-        self._home_lengths = kinematics.home_lengths(geometry)
-        self._guess = kinematics.home_pose(geometry)
-        self._stroke_port = self.DeclareVectorInputPort(name="measured_stroke", size=NUM_LEGS)
-        self.DeclareVectorOutputPort(name="measured_pose", size=6, calc=self._calc)
-
-    def _calc(self, context, output: BasicVector) -> None:
-        lengths = self._home_lengths + self._stroke_port.Eval(context)
-        try:
-            pose = self._kinematics.forward_kinematics(lengths, self._geometry, self._guess)
-        except self._kinematics.KinematicsError:
-            pose = self._kinematics.forward_kinematics(lengths, self._geometry)  # cold start
-        self._guess = pose
-        output.SetFromVector(pose)
