@@ -38,7 +38,11 @@ ROW_KEYS = ("controller", "compensator", "preset") + SUMMARY_KEYS + ("real_time_
 
 def variant_scenario(scenario: config.Scenario, controller: str, compensator: str,
                      preset: str | None = None) -> config.Scenario:
-    """A copy of ``scenario`` with another controller, compensator and (optionally) preset."""
+    """A copy of ``scenario`` with another controller, compensator and (optionally) preset.
+
+    A different preset replaces ``control`` whole (the scenario's own ``control:``
+    overrides belong to its preset and are not carried over).
+    """
     variant = copy.deepcopy(scenario)
     variant.controller = controller
     variant.compensator = compensator
