@@ -6,11 +6,14 @@ and the CPU-time real-time factor of
 * the bare plant: the plant engine alone with a constant input (the static
   holding command at home), nothing else in the diagram (Drake: the
   MultibodyPlant with C_A as joint damping, as the loop uses it);
+* the playback: the same plant engine alone replaying the valve commands of a
+  closed-loop run (zero-order hold at the ticks), so that it moves as in the loop
+  (a moving platform costs SAP more per step than a held one);
 * the closed loop of ``stewart_fapc.loop.diagram`` (observer SMC + FAPC + RPC,
   every logger): the default fused controller and, with ``--chain``, the block chain;
 
-and the ratios loop / bare plant of the same engine and loop / bare Drake plant at
-the reference step (``--reference-step``, 0.5 ms). Runs alternate and the best of
+and the ratios loop / bare plant and loop / playback of the same engine, and loop /
+bare Drake plant at the reference step (``--reference-step``, 0.5 ms). Runs alternate and the best of
 ``--repeats`` is kept, so the ratios are robust to a shared, noisy machine.
 
     .venv/bin/python benchmarks/closed_loop_speed.py [--duration 4] [--repeats 3]
@@ -25,7 +28,8 @@ import time
 import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
 
 from stewart_fapc.config.loader import load_scenario
 from stewart_fapc.files import atomic_write_text
@@ -44,15 +48,30 @@ def _timed(diagram, setup, duration):
     return duration / (time.perf_counter() - wall), duration / (time.process_time() - cpu)
 
 
-def bare_plant_rtf(scenario, duration):
-    """(wall RTF, CPU RTF) of the engine holding home under the static command."""
+def bare_plant_rtf(scenario, duration, commands=None):
+    """(wall RTF, CPU RTF) of the engine from home under the static command, or replaying
+    ``commands`` ((times, values): valve commands held from each time)."""
     home = kinematics.home_pose(scenario.geometry)
-    command = model.static_leg_forces(home, scenario) / scenario.actuator.spool_constant
     builder = DiagramBuilder()
     engine = add_platform_engine(builder, scenario, scenario.control.period)
-    source = builder.AddSystem(ConstantVectorSource(command))
+    if commands is None:
+        command = model.static_leg_forces(home, scenario) / scenario.actuator.spool_constant
+        source = builder.AddSystem(ConstantVectorSource(command))
+    else:
+        source = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(*commands)))
     builder.Connect(source.get_output_port(), engine.input_port)
     return _timed(builder.Build(), lambda context: engine.set_pose(context, home), duration)
+
+
+def loop_commands(scenario, duration):
+    """The valve commands of a closed-loop run: (times, values (6, N)), one past the end."""
+    loop = build_closed_loop(scenario, duration)
+    simulator = Simulator(loop.diagram)
+    loop.set_initial_state(simulator.get_mutable_context())
+    simulator.AdvanceTo(duration)
+    log = loop.loggers["valve_command"].FindLog(simulator.get_context())
+    times, values = np.asarray(log.sample_times()), np.asarray(log.data())
+    return np.append(times, times[-1] + 1.0), np.hstack([values, values[:, -1:]])
 
 
 def closed_loop_rtf(scenario, duration, fused=True):
@@ -63,9 +82,11 @@ def closed_loop_rtf(scenario, duration, fused=True):
 def measure(base, engine, step, args):
     scenario = copy.deepcopy(base)
     scenario.plant.engine, scenario.plant.time_step = engine, step
-    runs = {"bare": [], "loop": []} | ({"chain": []} if args.chain else {})
+    runs = {"bare": [], "playback": [], "loop": []} | ({"chain": []} if args.chain else {})
+    commands = loop_commands(scenario, args.duration)
     for _ in range(args.repeats):
         runs["bare"].append(bare_plant_rtf(scenario, args.duration))
+        runs["playback"].append(bare_plant_rtf(scenario, args.duration, commands))
         runs["loop"].append(closed_loop_rtf(scenario, args.duration))
         if args.chain:
             runs["chain"].append(closed_loop_rtf(scenario, args.duration, fused=False))
@@ -94,14 +115,17 @@ def main():
             row = reference if (engine, step) == ("drake", args.reference_step) else \
                 measure(base, engine, step, args)
             row["loop_over_bare"] = row["loop_rtf"] / row["bare_rtf"]
+            row["loop_over_playback"] = row["loop_rtf"] / row["playback_rtf"]
             row["loop_over_drake_bare_at_reference"] = row["loop_rtf"] / reference["bare_rtf"]
             rows.append(row)
-    print(f"{'engine':>7} {'step ms':>8} {'bare RTF':>9} {'loop RTF':>9} {'loop/bare':>10} "
+    print(f"{'engine':>7} {'step ms':>8} {'bare RTF':>9} {'playback':>9} {'loop RTF':>9} "
+          f"{'loop/bare':>10} {'loop/playback':>14} "
           f"{'loop/Drake bare ' + format(1e3 * args.reference_step, 'g') + ' ms':>24}"
           + (f" {'chain RTF':>10}" if args.chain else ""))
     for row in rows:
         print(f"{row['engine']:>7} {1e3 * row['step_s']:8.2f} {row['bare_rtf']:9.2f} "
-              f"{row['loop_rtf']:9.2f} {row['loop_over_bare']:10.2f} "
+              f"{row['playback_rtf']:9.2f} {row['loop_rtf']:9.2f} {row['loop_over_bare']:10.2f} "
+              f"{row['loop_over_playback']:14.2f} "
               f"{row['loop_over_drake_bare_at_reference']:24.2f}"
               + (f" {row['chain_rtf']:10.2f}" if args.chain else ""))
     if args.json:

@@ -272,3 +272,33 @@ def test_a_measurement_delay_shifts_what_the_controller_sees(scenario):
     assert np.max(np.abs(x[-1] - x[0])) > 1e-4  # the legs move
     np.testing.assert_array_equal(xm[2:], x[:-2])
     np.testing.assert_array_equal(xm[:2], x[[0, 0]])
+
+
+@pytest.mark.parametrize("engine", ["drake", "mujoco"])
+def test_an_ideal_sensor_and_dac_wired_give_the_blocks_numbers(scenario, engine):
+    """wire_ideal: the ideal LVDT as a wire, the ideal DAC as a gain on the held u[k] - the
+    same logs, bit for bit, as the sample-and-hold blocks, and two blocks fewer."""
+    variant = copy.deepcopy(scenario)
+    variant.plant.engine = engine
+    loops = {wire: build_closed_loop(variant, duration=0.5, wire_ideal=wire)
+             for wire in (True, False)}
+    assert not {"stroke_sensor", "valve_driver"} & set(loops[True].systems)
+    assert {"stroke_sensor", "valve_driver"} <= set(loops[False].systems)
+    (wired, _), (blocks, _) = (run_closed_loop(loops[wire], 0.5) for wire in (True, False))
+    assert set(wired) == set(blocks)
+    for name in blocks:
+        np.testing.assert_array_equal(wired[name].times, blocks[name].times, err_msg=name)
+        np.testing.assert_array_equal(wired[name].values, blocks[name].values, err_msg=name)
+    assert np.ptp(blocks["measured_stroke"].values) > 1e-3  # the platform moved
+
+
+def test_a_quantising_sensor_or_dac_keeps_its_block(scenario):
+    variant = copy.deepcopy(scenario)
+    variant.sensors.dac_resolution = 1e-3
+    assert set(build_closed_loop(variant, duration=0.1).systems) == {"valve_driver"}
+    variant = copy.deepcopy(scenario)
+    variant.sensors.stroke_noise = 1e-6
+    assert set(build_closed_loop(variant, duration=0.1).systems) == {"stroke_sensor"}
+    # The chain computes u[k] algebraically: its DAC samples it.
+    assert {"stroke_sensor", "valve_driver"} <= set(
+        build_closed_loop(scenario, duration=0.1, fused=False).systems)

@@ -30,6 +30,11 @@ Timing within a tick (h = 10 ms, lead L = 1e-5 s, plant step dt | h):
   U_A[k] (Drake runs the discrete MultibodyPlant's step before the other
   discrete updates of t_k; the MuJoCo engine advances h / dt steps at once).
 
+With the fused controller, an ideal sensor is a wire from the plant's stroke and
+an ideal DAC a C++ gain on the held u[k] (``wire_ideal``): the plant does not
+step between t_k - 3L and t_k, so the numbers are the same as with the
+sample-and-hold blocks (tested), with two Python events per tick fewer.
+
 Nothing in Python runs at the plant step on the Drake engine (the Coulomb
 friction block excepted, when it is not zero): the command is quantised and held
 at the tick, the plant reads it through C++ primitives, and every logger reads
@@ -44,7 +49,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
+from pydrake.systems.primitives import Gain, LogVectorOutput
 
 from stewart_fapc.config import validation
 from stewart_fapc.config.schema import Scenario, plant_time_step
@@ -55,6 +60,7 @@ from stewart_fapc.loop import trajectories
 from stewart_fapc.loop.divergence import add_divergence_monitor, default_error_limit
 from stewart_fapc.loop.sensors import StrokeSensor, ValveDriver
 from stewart_fapc.platform.engine import PlatformEngine, add_platform_engine
+from stewart_fapc.platform.kinematics import NUM_LEGS
 from stewart_fapc.platform.plant import StewartPlatform
 
 # name: (unit, description). Every signal of a SimulationResult: logged at the ticks
@@ -120,9 +126,12 @@ class ClosedLoop:
         # high gains would turn that difference into a first-tick kick of ~1e-4 N).
         stroke_port = self.engine.stroke
         stroke = stroke_port.Eval(stroke_port.get_system().GetMyContextFromRoot(root_context))
-        sensor = self.systems["stroke_sensor"]
-        sensor.set_initial_state(sensor.GetMyMutableContextFromRoot(root_context), stroke)
-        self.controller.set_initial_state(root_context, sensor.measure(stroke, 0))
+        sensor = self.systems.get("stroke_sensor")  # None: an ideal sensor, wired
+        measured = stroke
+        if sensor is not None:
+            sensor.set_initial_state(sensor.GetMyMutableContextFromRoot(root_context), stroke)
+            measured = sensor.measure(stroke, 0)
+        self.controller.set_initial_state(root_context, measured)
         # u[0]: the fused controller ran tick 0 in set_initial_state; the chain is
         # algebraic in its (now set) states. Hold it where the hardware holds it.
         smc = self.controller.smc
@@ -130,14 +139,15 @@ class ClosedLoop:
         hold = self.controller.hold
         if hold is not None:
             hold.GetMyMutableContextFromRoot(root_context).SetDiscreteState(u0)
-        dac = self.systems["valve_driver"]
-        dac.set_initial_state(dac.GetMyMutableContextFromRoot(root_context), u0)
+        dac = self.systems.get("valve_driver")  # None: an ideal DAC, a gain on the held u[k]
+        if dac is not None:
+            dac.set_initial_state(dac.GetMyMutableContextFromRoot(root_context), u0)
 
 
 def build_closed_loop(scenario: Scenario, duration: float | None = None,
                       log_plant_rate: bool = False, meshcat=None,
                       compensator=None, fused: bool | None = None,
-                      stop_on_divergence: bool = False) -> ClosedLoop:
+                      stop_on_divergence: bool = False, wire_ideal: bool = True) -> ClosedLoop:
     """Build the closed-loop diagram of ``scenario`` (validated first).
 
     ``duration`` (default ``scenario.duration``): the reference is checked against
@@ -160,14 +170,19 @@ def build_closed_loop(scenario: Scenario, duration: float | None = None,
     ``stop_on_divergence`` adds a ``DivergenceMonitor``
     (:mod:`stewart_fapc.loop.divergence`, ``systems["divergence_monitor"]``) that
     stops the simulation at the tick where the loop diverges.
+    ``wire_ideal`` (default True): with the fused controller, an ideal sensor (no noise,
+    quantisation or delay) is a wire from the plant's stroke and an ideal DAC (no
+    quantisation) a C++ gain 1 / K_sv on the held u[k], instead of the sample-and-hold
+    blocks: the same numbers (the plant does not step between their samples and the
+    controller's), two Python events per tick fewer. False keeps the blocks.
     """
     validation.validate_scenario(scenario)
     return _build(scenario, duration, log_plant_rate, meshcat, compensator, fused,
-                  stop_on_divergence)
+                  stop_on_divergence, wire_ideal)
 
 
 def _build(scenario, duration, log_plant_rate, meshcat, compensator, fused,
-           stop_on_divergence=False) -> ClosedLoop:
+           stop_on_divergence=False, wire_ideal=True) -> ClosedLoop:
     duration = scenario.duration if duration is None else float(duration)
     step = plant_time_step(scenario)
     trajectory = trajectories.make_reference(scenario)
@@ -184,27 +199,44 @@ def _build(scenario, duration, log_plant_rate, meshcat, compensator, fused,
 
     builder = DiagramBuilder()
     engine = add_platform_engine(builder, scenario, h)
-    # The LVDT samples first (t_k - 3 lead), before the fused controller (t_k - 2 lead),
-    # the chain's command hold (t_k - lead) and the DAC (t_k - lead / 2).
-    lvdt = builder.AddNamedSystem("stroke_sensor",
-                                  StrokeSensor(scenario.sensors, h, lead=3 * DEFAULT_LEAD))
-    dac = builder.AddNamedSystem("valve_driver", ValveDriver(
-        scenario.actuator.spool_constant, scenario.sensors.dac_resolution, period=h,
-        lead=DEFAULT_LEAD / 2))
     handles = add_controller(builder, control, scenario.controller,
                              scenario.compensator if compensator is None else compensator,
                              force_limit=force_limit, fan_ranges=fan_ranges,
                              reference=reference, fused=fused)
-    builder.Connect(engine.stroke, lvdt.GetInputPort("true_stroke"))
-    builder.Connect(lvdt.GetOutputPort("measured_stroke"), handles.measured_stroke)
-    builder.Connect(handles.command, dac.GetInputPort("control_force"))
-    builder.Connect(dac.GetOutputPort("valve_command"), engine.input_port)
+    # The LVDT samples first (t_k - 3 lead), before the fused controller (t_k - 2 lead),
+    # the chain's command hold (t_k - lead) and the DAC (t_k - lead / 2). Ideal ones are
+    # wires where that changes nothing: the fused controller holds u[k] itself, and the
+    # plant does not step in [t_k - 3 lead, t_k) (MuJoCo steps at t_k only).
+    sensors, systems = scenario.sensors, {}
+    wire = wire_ideal and handles.hold is None and (engine.name == "mujoco"
+                                                    or step > 3 * DEFAULT_LEAD)
+    if wire and sensors.stroke_noise == 0 and sensors.stroke_resolution == 0 \
+            and sensors.delay_ticks == 0:
+        measured_port = engine.stroke
+    else:
+        lvdt = systems["stroke_sensor"] = builder.AddNamedSystem(
+            "stroke_sensor", StrokeSensor(sensors, h, lead=3 * DEFAULT_LEAD))
+        builder.Connect(engine.stroke, lvdt.GetInputPort("true_stroke"))
+        measured_port = lvdt.GetOutputPort("measured_stroke")
+    if wire and sensors.dac_resolution == 0:
+        dac = builder.AddNamedSystem("valve_gain",
+                                     Gain(1.0 / scenario.actuator.spool_constant, NUM_LEGS))
+        builder.Connect(handles.command, dac.get_input_port())
+        valve_port = dac.get_output_port()
+    else:
+        dac = systems["valve_driver"] = builder.AddNamedSystem("valve_driver", ValveDriver(
+            scenario.actuator.spool_constant, sensors.dac_resolution, period=h,
+            lead=DEFAULT_LEAD / 2))
+        builder.Connect(handles.command, dac.GetInputPort("control_force"))
+        valve_port = dac.GetOutputPort("valve_command")
+    builder.Connect(measured_port, handles.measured_stroke)
+    builder.Connect(valve_port, engine.input_port)
 
     ports = {
         "true_stroke": engine.stroke,
         "true_rate": engine.stroke_rate,
-        "measured_stroke": lvdt.GetOutputPort("measured_stroke"),
-        "valve_command": dac.GetOutputPort("valve_command"),
+        "measured_stroke": measured_port,
+        "valve_command": valve_port,
         "plant_state": engine.plant_state,
         "stroke_acceleration": engine.stroke_acceleration,
         **engine.hydraulics,  # the servo valve's pressures, spool and clamp flags
@@ -212,7 +244,6 @@ def _build(scenario, duration, log_plant_rate, meshcat, compensator, fused,
     for name in ("desired_stroke", "desired_rate", "desired_acceleration"):
         ports[name] = handles.reference_source.GetOutputPort(name)
     logged = {**ports, **handles.logged}  # the fused controller's slices of its held signals
-    systems = {}
     if stop_on_divergence:
         # Checks at t_k - 2.5 lead: after the LVDT's sample, before any controller reads it.
         systems["divergence_monitor"] = add_divergence_monitor(
@@ -232,4 +263,4 @@ def _build(scenario, duration, log_plant_rate, meshcat, compensator, fused,
                      f"{engine.name}]")
     return ClosedLoop(diagram=diagram, scenario=scenario, engine=engine, controller=handles,
                       trajectory=trajectory, loggers=loggers,
-                      systems={**systems, "stroke_sensor": lvdt, "valve_driver": dac})
+                      systems=systems)

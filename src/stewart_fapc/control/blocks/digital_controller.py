@@ -6,8 +6,6 @@ with the same timing, handles, signal names and numbers (tested equal).
 
 from __future__ import annotations
 
-import numpy as np
-
 from stewart_fapc.control.blocks._common import (
     finite_input,
     initial_stroke_vector,
@@ -16,13 +14,15 @@ from stewart_fapc.control.blocks._common import (
 from stewart_fapc.control.blocks.smc import REFERENCE_INPUTS
 from stewart_fapc.control.blocks.timing import DEFAULT_LEAD
 from stewart_fapc.control.laws.tick import TickController
+from stewart_fapc.control.laws.tick_kernel import TickKernel
 from stewart_fapc.systems import LeafSystem
 
 
 class DigitalController(LeafSystem):
     """The whole per-tick algorithm in ONE LeafSystem: the fast alternative to the block chain.
 
-    Runs :class:`stewart_fapc.control.laws.tick.TickController` (the note-§12 reference) in one
+    Runs :class:`stewart_fapc.control.laws.tick.TickController` (the note-§12 reference, as its
+    compiled, bit-identical :class:`~stewart_fapc.control.laws.tick_kernel.TickKernel`) in one
     discrete update per tick at t_k - 2 lead (periodic, offset h - 2 lead) and HOLDS its
     results until the next tick, each in its own discrete state group behind a state
     output port (so loggers and the DAC read them without calling Python). The plant
@@ -75,10 +75,12 @@ class DigitalController(LeafSystem):
                             f"{type(reference).__name__}")
         self.lead = float(lead)
         self.reference = reference
-        self._written = None  # the controller state this block wrote last (see _load)
+        # The compiled per-tick algorithm (bit-identical to TickController.step).
+        self.kernel = TickKernel(self.controller, hold_reference=reference is not None)
         n = self.num_actuators = self.controller.num_actuators
         inputs = ("measured_stroke",) + (REFERENCE_INPUTS if reference is None else ())
         self._inputs = {name: self.DeclareVectorInputPort(name=name, size=n) for name in inputs}
+        self._measured = self._inputs["measured_stroke"]
         self.signal_sizes = self.controller.signal_sizes()
         if reference is not None:
             self.signal_sizes.update({name: n for name in REFERENCE_INPUTS})
@@ -88,14 +90,11 @@ class DigitalController(LeafSystem):
         # (two state updates per tick instead of one per signal). Both groups are state
         # output ports (``control_force`` and ``held_signals``: no Python when read); each
         # other signal is also an output port of its own name, a slice of ``held_signals``
-        # (``signal_slices``: name -> (start, stop)), for wiring.
+        # (``signal_slices``: name -> (start, stop), the kernel's layout), for wiring.
         self._force_group = self.DeclareDiscreteState(self.signal_sizes["control_force"])
-        self.signal_slices, start = {}, 0
-        for name, size in self.signal_sizes.items():
-            if name != "control_force":
-                self.signal_slices[name] = (start, start + size)
-                start += size
-        self._held_group = self.DeclareDiscreteState(max(start, 1))
+        self.signal_slices = dict(self.kernel.held_slices)
+        self._held_group = self.DeclareDiscreteState(
+            max((stop for _, stop in self.signal_slices.values()), default=1))
         self.DeclareStateOutputPort("control_force", self._force_group)
         self.held_signals = self.DeclareStateOutputPort("held_signals", self._held_group)
         for name, (begin, end) in self.signal_slices.items():
@@ -111,7 +110,6 @@ class DigitalController(LeafSystem):
 
     def _initial_controller(self, stroke):
         self.controller.reset(initial_stroke_vector(stroke, self.num_actuators))
-        self._written = None
         return self.controller.get_state()
 
     def set_initial_state(self, context, measured_stroke=None) -> None:
@@ -119,55 +117,31 @@ class DigitalController(LeafSystem):
 
         With an internal ``reference`` this also runs tick 0 (its outputs hold tick 0)."""
         context = own_context(self, context)
-        context.SetDiscreteState(self._controller_state, self._initial_controller(measured_stroke))
+        state = self._initial_controller(measured_stroke)
+        context.SetDiscreteState(self._controller_state, state)
         if self.reference is not None:
             xm = initial_stroke_vector(measured_stroke, self.num_actuators)
-            state, force, held = self._tick(
-                context.get_discrete_state(self._controller_state).value(), xm, 0.0)
+            state, force, held = self._step(state, xm, *self.reference(0.0), 0)
             context.SetDiscreteState(self._controller_state, state)
             context.SetDiscreteState(self._force_group, force)
             context.SetDiscreteState(self._held_group, held)
 
-    def _load(self, state) -> None:
-        """The controller's state from the context (skipped when the context holds what this
-        block wrote last: the usual case, one comparison instead of unpacking)."""
-        last = self._written
-        if last is None or last.shape != state.shape or not np.array_equal(last, state):
-            self.controller.set_state(state)
-
-    def _tick(self, state, measured, time):
-        """Run the tick at ``time`` from the controller ``state`` (internal reference);
-        returns (controller state, u[k], held signals)."""
-        controller = self.controller
-        self._load(state)
-        controller.tick = int(round(time / self.period))
-        xd, vd, ad = self.reference(controller.tick * self.period)
-        return self._step(measured, xd, vd, ad, {"desired_stroke": xd, "desired_rate": vd,
-                                                 "desired_acceleration": ad})
-
-    def _step(self, measured, xd, vd, ad, reference) -> tuple:
-        controller = self.controller
+    def _step(self, state, measured, xd, vd, ad, tick) -> tuple:
+        """(next controller state, u[k], held signals): the kernel's buffers."""
         try:
-            force = controller.step(measured, xd, vd, ad)
+            return self.kernel.step(state, measured, xd, vd, ad, tick)
         except ValueError as error:
             raise RuntimeError(f"{self.get_name()}: {error}") from error
-        signals = controller.signals
-        held = [np.ravel(signals[name]) if name in signals else reference[name]
-                for name in self.signal_slices]
-        self._written = controller.get_state()
-        return (self._written, force, np.concatenate(held) if held else np.zeros(1))
 
     def _run_tick(self, context, discrete_state):
-        measured = finite_input(self, self._inputs["measured_stroke"], context)
-        state = context.get_discrete_state(self._controller_state).value()
+        tick = int(round(context.get_time() / self.period))
         if self.reference is not None:
-            values = self._tick(state, measured, context.get_time())
+            desired = self.reference(tick * self.period)
         else:
-            self._load(state)
-            self.controller.tick = int(round(context.get_time() / self.period))
             desired = [finite_input(self, self._inputs[name], context) for name in REFERENCE_INPUTS]
-            values = self._step(measured, *desired, {})
-        state, force, held = values
+        state, force, held = self._step(context.get_discrete_state(self._controller_state).value(),
+                                        finite_input(self, self._measured, context), *desired,
+                                        tick)
         discrete_state.set_value(self._controller_state, state)
         discrete_state.set_value(self._force_group, force)
         discrete_state.set_value(self._held_group, held)

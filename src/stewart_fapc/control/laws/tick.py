@@ -156,9 +156,8 @@ class TickController:
         return np.concatenate([np.asarray(getattr(self, name), dtype=float).reshape(-1)
                                for name, _ in self._state_parts()])
 
-    def set_state(self, vector) -> None:
-        """Inverse of :meth:`get_state`."""
-        vector = np.asarray(vector, dtype=float)
+    def state_layout(self) -> list[tuple[str, int, int, tuple]]:
+        """(name, start, stop, shape) of each part of :meth:`get_state`, in order."""
         layout = getattr(self, "_state_layout", None)
         if layout is None:
             layout, offset = [], 0
@@ -167,6 +166,12 @@ class TickController:
                 layout.append((name, offset, offset + size, shape))
                 offset += size
             self._state_layout = layout
+        return layout
+
+    def set_state(self, vector) -> None:
+        """Inverse of :meth:`get_state`."""
+        vector = np.asarray(vector, dtype=float)
+        layout = self.state_layout()
         if layout[-1][2] != vector.size:
             raise ValueError(f"controller state: expected {layout[-1][2]} values, "
                              f"got {vector.size}")
