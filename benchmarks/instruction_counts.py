@@ -18,7 +18,8 @@ Variants (default scenario, default plant steps):
 Needs valgrind (``apt-get install valgrind``); without it the script says so and
 exits (status 0, so that ``make benchmark`` goes on). It takes a few minutes.
 
-    .venv/bin/python benchmarks/instruction_counts.py [--durations 0.5 1.5] [--json FILE]
+    .venv/bin/python benchmarks/instruction_counts.py [--durations 0.5 1.5] [--variants ...]
+        [--json FILE]
 """
 
 import argparse
@@ -35,6 +36,7 @@ from stewart_fapc.files import atomic_write_text
 
 ROOT = Path(__file__).resolve().parents[1]
 PERIOD = 0.01
+VARIANTS = ("bare", "playback", "loop", "mujoco")
 
 # One program for every variant: argv = variant, duration, commands.npz, built-for duration
 # (the diagram is built for the longer run in both, so that building cancels out too).
@@ -102,6 +104,8 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--durations", type=float, nargs=2, default=(0.5, 1.5),
                         help="the two simulated durations, s")
+    parser.add_argument("--variants", nargs="+", choices=VARIANTS, default=list(VARIANTS),
+                        help="measure only these (the ratios need all four)")
     parser.add_argument("--json", type=Path, help="also write the figures to this file")
     args = parser.parse_args(argv)
     if shutil.which("valgrind") is None:
@@ -112,13 +116,16 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         program, commands = Path(tmp) / "program.py", Path(tmp) / "commands.npz"
         program.write_text(PROGRAM)
-        subprocess.run([sys.executable, str(program), "record", str(t2 + 0.1), str(commands),
-                        str(t2 + 0.1)], check=True, cwd=ROOT)
+        if "playback" in args.variants:
+            subprocess.run([sys.executable, str(program), "record", str(t2 + 0.1), str(commands),
+                            str(t2 + 0.1)], check=True, cwd=ROOT)
         per_tick = {}
-        for variant in ("bare", "playback", "loop", "mujoco"):
+        for variant in args.variants:
             counts = [instructions(program, variant, t, commands, t2) for t in (t1, t2)]
             per_tick[variant] = (counts[1] - counts[0]) / ticks
             print(f"{variant:>9}: {per_tick[variant] / 1e6:8.2f} M instructions per tick", flush=True)
+    if set(per_tick) != set(VARIANTS):
+        return 0
     ratios = {"bare / loop (Drake; the loop's speed relative to the bare plant)":
               per_tick["bare"] / per_tick["loop"],
               "playback / loop (Drake; the controller, sensors and loggers alone)":

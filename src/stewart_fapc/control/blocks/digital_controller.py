@@ -121,6 +121,7 @@ class DigitalController(LeafSystem):
         context.SetDiscreteState(self._controller_state, state)
         if self.reference is not None:
             xm = initial_stroke_vector(measured_stroke, self.num_actuators)
+            state.setflags(write=False)  # as the context's (one compiled kernel for both)
             state, force, held = self._step(state, xm, *self.reference(0.0), 0)
             context.SetDiscreteState(self._controller_state, state)
             context.SetDiscreteState(self._force_group, force)
