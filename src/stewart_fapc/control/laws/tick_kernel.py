@@ -258,7 +258,7 @@ class TickKernel:
         l1 = obs.k1 / obs.eps_o
         h = self.period
         self._scalars = np.array([
-            obs.k1, obs.k2, obs.alpha1, obs.alpha2, obs.eps_o, obs._inner_slope, smc.c, smc.K,
+            obs.k1, obs.k2, obs.alpha1, obs.alpha2, obs.eps_o, obs.lambda1, smc.c, smc.K,
             smc.eps_c, h, l1, obs.k2 / obs.eps_o + smc.c * l1 - l1 * l1,
             0.0 if fan is None else fan.omega1, 0.0 if fan is None else fan.omega2,
             0.0 if fan is None else fan.error_scale, 0.0 if fan is None else h * fan.gamma,
