@@ -127,8 +127,8 @@ class MujocoStateMap:
         """Drake [q; v] from MuJoCo's qpos, qvel (into ``out`` if given, (nq + nv,))."""
         nq = self.num_positions
         x = np.empty(nq + self.num_velocities) if out is None else out
-        np.take(qpos, self._q_perm, out=x[:nq])
-        np.take(qvel, self._v_perm, out=x[nq:])
+        qpos.take(self._q_perm, out=x[:nq])  # (the methods: no numpy wrapper per call)
+        qvel.take(self._v_perm, out=x[nq:])
         # omega_W = R_WP omega_P (this runs twice per control period: one MuJoCo call).
         mujoco.mju_rotVecQuat(self._omega, x[self._drake_angular], qpos[self._quaternion])
         x[self._drake_angular] = self._omega
@@ -271,8 +271,8 @@ class MujocoPlatform(LeafSystem):
         data = self._data
         plant, stroke, rate, acceleration, state = vectors
         self.state_map.to_plant_state(data.qpos, data.qvel, plant)
-        np.take(data.qpos, self._slide_q, out=stroke)
-        np.take(data.qvel, self._slide_v, out=rate)
+        data.qpos.take(self._slide_q, out=stroke)
+        data.qvel.take(self._slide_v, out=rate)
         np.subtract(rate, rate_before, out=acceleration)
         acceleration /= self.time_step
         mujoco.mj_getState(self.model, data, state, MUJOCO_STATE)
