@@ -86,9 +86,16 @@ if variant == "record":
 '''
 
 
+# Numba compiles the controller kernel for the CPU it sees; valgrind shows another CPU than the
+# machine's, so without a fixed target the first run under callgrind would compile anew (and the
+# two durations would not cancel). "generic" x86-64 code: the same IEEE results, one cache entry
+# that the native recording run writes and every callgrind run loads.
+ENV = dict(os.environ, OPENBLAS_NUM_THREADS="1", PYTHONHASHSEED="0", NUMBA_CPU_NAME="generic")
+
+
 def instructions(program: Path, variant: str, duration: float, commands: Path,
                  built_for: float) -> int:
-    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", PYTHONHASHSEED="0")
+    env = ENV
     with tempfile.TemporaryDirectory() as tmp:
         result = subprocess.run(
             ["valgrind", "--tool=callgrind", f"--callgrind-out-file={tmp}/out",
@@ -116,9 +123,9 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         program, commands = Path(tmp) / "program.py", Path(tmp) / "commands.npz"
         program.write_text(PROGRAM)
-        if "playback" in args.variants:
-            subprocess.run([sys.executable, str(program), "record", str(t2 + 0.1), str(commands),
-                            str(t2 + 0.1)], check=True, cwd=ROOT)
+        # Records the loop's valve commands (for the playback) and compiles the kernel.
+        subprocess.run([sys.executable, str(program), "record", str(t2 + 0.1), str(commands),
+                        str(t2 + 0.1)], check=True, cwd=ROOT, env=ENV)
         per_tick = {}
         for variant in args.variants:
             counts = [instructions(program, variant, t, commands, t2) for t in (t1, t2)]
