@@ -1,8 +1,9 @@
 """Wall time of the long commands, each in a fresh process (as a user runs them).
 
 * ``stewart-fapc reproduce --engine mujoco`` on the issue's 28 runs (the
-  ``simulation`` and ``experiment-like`` scenarios, both presets, 7 variants,
-  10 s each, figures and claims; no engine cross-check);
+  ``simulation`` and ``experiment-like`` scenarios, the presets ``default`` and
+  ``paper``, 7 variants, 10 s each, figures and claims; no engine cross-check),
+  and the same with the ``tuned`` preset too (42 runs);
 * the full default ``stewart-fapc reproduce`` (every shipped scenario of the
   reproduction, the Drake cross-check run);
 * ``stewart-fapc ablate --engine mujoco --jobs 2`` (7 x 10 s).
@@ -24,9 +25,14 @@ from pathlib import Path
 from stewart_fapc.files import atomic_write_text
 
 COMMANDS = {
+    # The issue's 28 runs: two scenarios x the two presets of the paper x 7 variants.
     "reproduce, 28 runs (mujoco)": ["reproduce", "--engine", "mujoco", "--jobs", "2", "--scenario",
-                                    "simulation", "--scenario", "experiment-like",
-                                    "--no-cross-check"],
+                                    "simulation", "--scenario", "experiment-like", "--preset",
+                                    "default", "--preset", "paper", "--no-cross-check"],
+    # The same with the tuned preset too (42 runs).
+    "reproduce, 42 runs (mujoco, + tuned)": ["reproduce", "--engine", "mujoco", "--jobs", "2",
+                                             "--scenario", "simulation", "--scenario",
+                                             "experiment-like", "--no-cross-check"],
     "reproduce, default (all scenarios, cross-check)": ["reproduce", "--jobs", "2"],
     "ablate --engine mujoco --jobs 2": ["ablate", "--engine", "mujoco", "--jobs", "2"],
 }
