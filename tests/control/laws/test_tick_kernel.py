@@ -8,7 +8,7 @@ import pytest
 from stewart_fapc.config import loader
 from stewart_fapc.control.laws.nominal_plant import ZohActuatorModel
 from stewart_fapc.control.laws.tick import COMBINATIONS, TickController
-from stewart_fapc.control.laws.tick_kernel import REFERENCE_SIGNALS, TickKernel
+from stewart_fapc.control.laws.tick_kernel import REFERENCE_SIGNALS, TickKernel, compiled
 from tests.conftest import FAN_RANGES
 
 NUM_TICKS = 300
@@ -110,3 +110,16 @@ def test_a_non_finite_result_is_named_as_by_the_reference(params):
         dut.step(state, *inputs)
     assert str(got.value) == str(expected.value)
     assert "actuator 1" in str(got.value)
+
+
+def test_without_a_writable_cache_the_kernel_is_compiled_uncached():
+    calls = []
+
+    def jit(cache):
+        calls.append(cache)
+        if cache:
+            raise RuntimeError("cannot cache function 'f': no locator available")
+        return lambda function: function
+
+    assert compiled(abs, jit) is abs
+    assert calls == [True, False]

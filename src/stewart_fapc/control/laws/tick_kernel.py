@@ -20,7 +20,8 @@ state vector with nothing to unpack. The arrays :meth:`TickKernel.step` returns 
 those buffers: valid until the next call (copy them to keep them).
 
 No Drake import. Numba compiles on first use and caches the machine code next to
-this file (``cache=True``), so later processes start at once.
+this file (``cache=True``; Numba's user cache directory for a read-only install, no
+cache where nothing is writable), so later processes start at once.
 """
 
 from __future__ import annotations
@@ -53,7 +54,16 @@ _MASS, _DAMPING, _A, _NEGATIVE_A, _NEGATIVE_MASS, _FORCE_LIMIT, _NEGATIVE_LIMIT 
 _OK, _BAD_INPUT, _BAD_RESULT = range(3)
 
 
-@njit(cache=True)
+def compiled(function, jit=njit):
+    """``jit(cache=True)(function)``; without the on-disk cache where Numba finds no writable
+    place for it (a read-only install raises "no locator available" at decoration)."""
+    try:
+        return jit(cache=True)(function)
+    except RuntimeError:
+        return jit(cache=False)(function)
+
+
+@compiled
 def _clip(value, lower, upper):
     """np.minimum(np.maximum(value, lower), upper), NaN propagating as numpy's."""
     if value < lower:
@@ -63,7 +73,7 @@ def _clip(value, lower, upper):
     return value
 
 
-@njit(cache=True)
+@compiled
 def _sum9(values):
     """np.add.reduce of 9 contiguous values: numpy's pairwise order (8 lanes, then the rest)."""
     total = ((values[0] + values[1]) + (values[2] + values[3])) + (
@@ -71,7 +81,7 @@ def _sum9(values):
     return 0.0 + (total + values[8])
 
 
-@njit(cache=True)
+@compiled
 def _inputs_finite(xm, xd, vd, ad):
     for j in range(xm.shape[0]):
         if not (math.isfinite(xm[j]) and math.isfinite(xd[j]) and math.isfinite(vd[j])
@@ -80,13 +90,13 @@ def _inputs_finite(xm, xd, vd, ad):
     return True
 
 
-@njit(cache=True)
+@compiled
 def _hold(held, slot, j, value):
     if slot >= 0:
         held[slot + j] = value
 
 
-@njit(cache=True)
+@compiled
 def _observer_tick(state, xm, xd, vd, ad, memberships, scalars, per_actuator, flags, slots,
                    next_state, force, held):
     """One tick of the observer SMC with its compensator (TickController.step)."""
@@ -182,7 +192,7 @@ def _observer_tick(state, xm, xd, vd, ad, memberships, scalars, per_actuator, fl
     return status
 
 
-@njit(cache=True)
+@compiled
 def _conventional_tick(state, xm, xd, vd, ad, scalars, per_actuator, flags, slots,
                        next_state, force, held):
     """One tick of the conventional SMC, Eq. 43 (ConventionalSmcLaw.evaluate)."""
