@@ -95,12 +95,11 @@ ENV = dict(os.environ, OPENBLAS_NUM_THREADS="1", PYTHONHASHSEED="0", NUMBA_CPU_N
 
 def instructions(program: Path, variant: str, duration: float, commands: Path,
                  built_for: float) -> int:
-    env = ENV
     with tempfile.TemporaryDirectory() as tmp:
         result = subprocess.run(
             ["valgrind", "--tool=callgrind", f"--callgrind-out-file={tmp}/out",
              sys.executable, str(program), variant, str(duration), str(commands), str(built_for)],
-            capture_output=True, text=True, env=env, cwd=ROOT)
+            capture_output=True, text=True, env=ENV, cwd=ROOT)
     match = re.search(r"Collected : (\d+)", result.stderr)
     if result.returncode != 0 or match is None:
         raise RuntimeError(f"{variant}, {duration} s under callgrind failed:\n{result.stderr[-2000:]}")

@@ -81,18 +81,15 @@ class DigitalController(LeafSystem):
         inputs = ("measured_stroke",) + (REFERENCE_INPUTS if reference is None else ())
         self._inputs = {name: self.DeclareVectorInputPort(name=name, size=n) for name in inputs}
         self._measured = self._inputs["measured_stroke"]
-        self.signal_sizes = self.controller.signal_sizes()
-        if reference is not None:
-            self.signal_sizes.update({name: n for name in REFERENCE_INPUTS})
-        self.signal_names = tuple(self.signal_sizes)
         self._controller_state = self.DeclareDiscreteState(self._initial_controller(initial_stroke))
         # u[k] (what the DAC samples) in its own group; every other held signal in one group
         # (two state updates per tick instead of one per signal). Both groups are state
         # output ports (``control_force`` and ``held_signals``: no Python when read); each
         # other signal is also an output port of its own name, a slice of ``held_signals``
         # (``signal_slices``: name -> (start, stop), the kernel's layout), for wiring.
-        self._force_group = self.DeclareDiscreteState(self.signal_sizes["control_force"])
+        self._force_group = self.DeclareDiscreteState(n)
         self.signal_slices = dict(self.kernel.held_slices)
+        self.signal_names = ("control_force",) + tuple(self.signal_slices)
         self._held_group = self.DeclareDiscreteState(
             max((stop for _, stop in self.signal_slices.values()), default=1))
         self.DeclareStateOutputPort("control_force", self._force_group)

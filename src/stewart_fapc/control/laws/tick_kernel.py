@@ -36,10 +36,13 @@ from stewart_fapc.control.laws.fuzzy import NUM_MEMBERSHIPS, NUM_RULES
 from stewart_fapc.control.laws.tick import TickController
 
 REFERENCE_SIGNALS = ("desired_stroke", "desired_rate", "desired_acceleration")
-# The held signals the kernel writes, by their index in ``slots`` (-1: not held).
+# The held signals the kernel writes, by their index in ``slots`` (their start in the held
+# vector, -1: not held).
 SLOTS = ("stroke_estimate", "rate_estimate", "estimate_error", "sliding_surface",
          "nominal_control", "perturbation_estimate", "observer_drive", "weights",
          "fapc_estimate", "rpc_estimate", "tdc_estimate") + REFERENCE_SIGNALS
+(_S_STROKE, _S_RATE, _S_ERROR, _S_SURFACE, _S_NOMINAL, _S_PSI, _S_DRIVE, _S_WEIGHTS, _S_FAPC,
+ _S_RPC, _S_TDC, _S_DESIRED_STROKE, _S_DESIRED_RATE, _S_DESIRED_ACCELERATION) = range(len(SLOTS))
 # ``flags``: form (1: paper), FAN, RPC, TDC (1: u(t-L), 2: the literal mu(t-L)), force
 # limit, delay steps n_d, and the state offsets of x^ (x^1 then x^2), x_m[k-1], theta
 # and the three TDC histories.
@@ -171,7 +174,7 @@ def _observer_tick(state, xm, xd, vd, ad, memberships, scalars, per_actuator, fl
             for r in range(NUM_RULES):
                 index = theta + NUM_RULES * j + r
                 next_state[index] = _clip(state[index] - step * basis[r], -theta_max, theta_max)
-                _hold(held, slots[7], NUM_RULES * j + r, state[index])
+                _hold(held, slots[_S_WEIGHTS], NUM_RULES * j + r, state[index])
         next_h1 = xh1 + h * (xh2 - g1)
         next_h2 = xh2 + h * (((per_actuator[_NEGATIVE_A, j] * xh2) + drive / mass) - g2)
         next_state[xh + j], next_state[xh + n + j] = next_h1, next_h2
@@ -185,9 +188,11 @@ def _observer_tick(state, xm, xd, vd, ad, memberships, scalars, per_actuator, fl
                 next_state[start + j] = newest
         if not (math.isfinite(next_h1) and math.isfinite(next_h2) and math.isfinite(u)):
             status = _BAD_RESULT
-        for slot, value in ((0, xh1), (1, xh2), (2, xt1), (3, s_hat), (4, mu), (5, psi),
-                            (6, drive), (8, fapc), (9, rpc), (10, tdc), (11, xd[j]),
-                            (12, vd[j]), (13, ad[j])):
+        for slot, value in ((_S_STROKE, xh1), (_S_RATE, xh2), (_S_ERROR, xt1),
+                            (_S_SURFACE, s_hat), (_S_NOMINAL, mu), (_S_PSI, psi),
+                            (_S_DRIVE, drive), (_S_FAPC, fapc), (_S_RPC, rpc), (_S_TDC, tdc),
+                            (_S_DESIRED_STROKE, xd[j]), (_S_DESIRED_RATE, vd[j]),
+                            (_S_DESIRED_ACCELERATION, ad[j])):
             _hold(held, slots[slot], j, value)
     return status
 
@@ -216,7 +221,8 @@ def _conventional_tick(state, xm, xd, vd, ad, scalars, per_actuator, flags, slot
         next_state[prev + j] = xm[j]
         if not math.isfinite(u):
             status = _BAD_RESULT
-        for slot, value in ((3, s), (11, xd[j]), (12, vd[j]), (13, ad[j])):
+        for slot, value in ((_S_SURFACE, s), (_S_DESIRED_STROKE, xd[j]),
+                            (_S_DESIRED_RATE, vd[j]), (_S_DESIRED_ACCELERATION, ad[j])):
             _hold(held, slots[slot], j, value)
     return status
 
@@ -247,13 +253,13 @@ class TickKernel:
         del sizes["control_force"]
         if self.hold_reference:
             sizes.update({name: n for name in REFERENCE_SIGNALS})
-        self.held_slices, start = {}, 0
+        self.held_slices, held_size = {}, 0
         for name, size in sizes.items():
-            self.held_slices[name] = (start, start + size)
-            start += size
+            self.held_slices[name] = (held_size, held_size + size)
+            held_size += size
         self._slots = np.array([self.held_slices.get(name, (-1,))[0] for name in SLOTS],
                                dtype=np.int64)
-        layout = {name: start for name, start, _, _ in c.state_layout()}
+        layout = {name: begin for name, begin, _, _ in c.state_layout()}
         self.state_size = c.state_layout()[-1][2]
         tdc = c.tdc
         self._flags = np.array([
@@ -284,7 +290,7 @@ class TickKernel:
         self._per_actuator = np.stack([mass, damping, obs.a, -obs.a, -obs.mass, limit, -limit])
         self._state = np.zeros(self.state_size)
         self._force = np.zeros(n)
-        self._held = np.zeros(max(start, 1))
+        self._held = np.zeros(max(held_size, 1))
         self._memberships = np.zeros((2, n, NUM_MEMBERSHIPS))
         if fan is not None:  # numpy, as FuzzyAdaptiveNetwork.basis_from_inputs (see above)
             shape = (2, n, NUM_MEMBERSHIPS)
