@@ -29,8 +29,8 @@ def test_cli_choices_match_the_configuration():
 @pytest.mark.parametrize("engine", ["drake", "mujoco"])
 def test_simulate_writes_metrics_signals_and_figures(tmp_path, engine):
     out = tmp_path / "run"
-    result = run(["simulate", "--compensator", "tdc", "--duration", "0.3", "--engine", engine,
-                  "--out", str(out)])
+    result = run(["simulate", "--scenario", "default", "--compensator", "tdc", "--duration", "0.3",
+                  "--engine", engine, "--out", str(out)])
     assert result.exit_code == 0, result.output
     assert "observer-smc + tdc" in result.output
     data = json.loads((out / "metrics.json").read_text())
@@ -164,16 +164,32 @@ def test_bad_job_count(args, tmp_path):
 @pytest.mark.parametrize("controller", ["adrc", "arc"])
 def test_simulate_runs_a_baseline_with_no_compensator(tmp_path, controller):
     out = tmp_path / "run"
-    result = run(["simulate", "--controller", controller, "--duration", "0.3", "--engine",
-                  "mujoco", "--out", str(out)])
+    result = run(["simulate", "--scenario", "default", "--controller", controller, "--duration",
+                  "0.3", "--engine", "mujoco", "--out", str(out)])
     assert result.exit_code == 0, result.output
     assert f"{controller} + none" in result.output
     data = json.loads((out / "metrics.json").read_text())
     assert data["controller"] == controller and data["compensator"] == "none"
     assert (out / "errors.png").exists() and (out / "control.png").exists()
-    bad = run(["simulate", "--controller", controller, "--compensator", "rpc", "--duration",
-               "0.3", "--out", str(tmp_path / "bad")])
+    bad = run(["simulate", "--scenario", "default", "--controller", controller, "--compensator",
+               "rpc", "--duration", "0.3", "--out", str(tmp_path / "bad")])
     assert bad.exit_code != 0 and "takes no compensator" in bad.output
+
+
+def test_simulate_runs_the_robust_scenario_by_default_and_says_so(tmp_path):
+    """Issue 18: what `simulate` runs without --scenario is the scheme that holds the envelope."""
+    result = run(["simulate", "--duration", "0.2", "--engine", "mujoco", "--no-figures", "--out",
+                  str(tmp_path / "r")])
+    assert result.exit_code == 0, result.output
+    assert "scenario robust (the default; --scenario default: the paper's scheme)" in result.output
+    data = json.loads((tmp_path / "r" / "metrics.json").read_text())
+    expected = loader.load_scenario("robust")
+    assert (data["controller"], data["compensator"]) == (expected.controller, "none")
+    assert expected.controller == "arc" and expected.preset == "robust"
+    named = run(["simulate", "--scenario", "default", "--duration", "0.2", "--engine", "mujoco",
+                 "--no-figures", "--out", str(tmp_path / "d")])
+    assert named.exit_code == 0 and "the default;" not in named.output
+    assert "observer-smc + fapc+rpc (default)" in named.output
 
 
 def test_simulate_and_ablate_run_the_scenario_s_duration(tmp_path, monkeypatch):

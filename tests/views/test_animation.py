@@ -79,7 +79,11 @@ def test_the_animated_run_is_the_saved_run(simulated):
     out, _ = simulated
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["duration_s"] == pytest.approx(DURATION)
-    assert metrics["compensator"] == loader.load_scenario().compensator
+    from stewart_fapc.cli.common import SIMULATE_DEFAULT_SCENARIO
+
+    expected = loader.load_scenario(SIMULATE_DEFAULT_SCENARIO)  # what simulate runs by default
+    assert (metrics["controller"], metrics["compensator"]) == (expected.controller,
+                                                               expected.compensator)
 
 
 def test_reproduce_animates_the_proposed_scheme(tmp_path, monkeypatch):

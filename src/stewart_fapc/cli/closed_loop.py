@@ -13,6 +13,8 @@ from stewart_fapc.cli.common import (
     DURATION_HELP,
     ENGINES,
     SCENARIO_HELP,
+    SIMULATE_DEFAULT_SCENARIO,
+    SIMULATE_SCENARIO_HELP,
     duration_source,
     engine_option,
     fail,
@@ -21,7 +23,7 @@ from stewart_fapc.cli.common import (
 
 
 @click.command("simulate")
-@click.option("--scenario", "scenario_path", default=None, help=SCENARIO_HELP)
+@click.option("--scenario", "scenario_path", default=None, help=SIMULATE_SCENARIO_HELP)
 @click.option("--controller", type=click.Choice(CONTROLLERS), default=None,
               help="override the scenario's controller")
 @click.option("--compensator", type=click.Choice(COMPENSATORS), default=None,
@@ -41,9 +43,12 @@ def simulate_command(scenario_path, controller, compensator, preset, duration, o
     from stewart_fapc.loop.simulation import SimulationError, simulate
     from stewart_fapc.platform import kinematics
 
+    source = "" if scenario_path else " (the default; --scenario default: the paper's scheme)"
+    scenario_path = scenario_path or SIMULATE_DEFAULT_SCENARIO
     try:
         scenario = load_variant(scenario_path, controller, compensator, preset, duration, engine)
-        click.echo(f"simulate: {scenario.controller} + {scenario.compensator} ({scenario.preset}), "
+        click.echo(f"simulate: scenario {scenario_path}{source}: {scenario.controller} + "
+                   f"{scenario.compensator} ({scenario.preset}), "
                    f"{scenario.duration:g} s ({duration_source(duration, scenario_path)}), "
                    f"engine {scenario.plant.engine}")
         if animation:

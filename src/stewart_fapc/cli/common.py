@@ -8,6 +8,14 @@ import click
 
 SCENARIO_HELP = ("scenario YAML, or a shipped name: default (= simulation), experiment-like "
                  "[default: default]")
+# `simulate` runs the scheme that holds the whole envelope unless told otherwise (issue 18: a
+# default must hold still and track the braking drive within 1 mm; the paper's FAPC+RPC on the
+# `default` scenario misses the braking drive by 1.7 mm, docs/robustness_study.md).
+SIMULATE_DEFAULT_SCENARIO = "robust"
+SIMULATE_SCENARIO_HELP = ("scenario YAML, or a shipped name: robust (ARC + feedforward, predictor "
+                          "and payload estimate: the scheme that holds the envelope), default "
+                          "(= simulation, the paper's observer SMC + FAPC+RPC), experiment-like, "
+                          "... [default: robust]")
 
 
 def fail(error: Exception) -> None:
