@@ -26,7 +26,8 @@ latency p99 <= 20 ms; neutral within 0.5 s and parked within 3 s of the last
 packet with no stroke past its limits; no bad packet reaching the controller.
 
     .venv/bin/python benchmarks/live_pacing.py [--duration 600] [--preset tuned]
-        [--engine mujoco] [--cases in_process,rig_sim,lost_telemetry,bad_packets]
+        [--engine mujoco] [--feedforward inverse-dynamics|none|preset]
+        [--cases in_process,rig_sim,lost_telemetry,bad_packets]
         [--json FILE] [--ticks-dir DIR]
 
 ``--duration 600`` is the issue's 10-minute drive (the default; 600 s for each of the
@@ -131,8 +132,11 @@ def _scenario(args):
 
     scenario = loader.load_scenario("washout-braking")
     scenario.plant.engine = args.engine
-    return variant_scenario(scenario, scenario.controller, scenario.compensator,
-                                     args.preset)
+    scenario = variant_scenario(scenario, scenario.controller, scenario.compensator,
+                                args.preset)
+    if args.feedforward != "preset":  # as `live --feedforward` (its default: inverse-dynamics)
+        scenario.control.feedforward = args.feedforward
+    return scenario
 
 
 def _run(args, case, duration, send_for, rig=False, bad=False):
@@ -278,6 +282,9 @@ def main():
     parser.add_argument("--return-time", type=float, default=0.39,
                         help="s of the supervisor's return to neutral on lost telemetry")
     # sender role
+    parser.add_argument("--feedforward", default="inverse-dynamics",
+                        choices=("inverse-dynamics", "none", "preset"),
+                        help="the controller's feedforward, as live --feedforward")
     parser.add_argument("--to")
     parser.add_argument("--send-for", type=float)
     parser.add_argument("--log")

@@ -136,6 +136,8 @@ def test_telemetry_replay_sends_the_drive():
     (["live", "--telemetry", "udp://127.0.0.1:0", "--return-time", "-1", "--out", "x"],
      "supervisor.return_time"),
     (["live", "--telemetry", "udp://127.0.0.1:0", "--spin", "20", "--out", "x"], "spin"),
+    (["live", "--telemetry", "udp://127.0.0.1:0", "--preset", "robust", "--feedforward", "none",
+      "--out", "x"], "--feedforward none: the preset's control.payload_estimate"),
 ])
 def test_bad_input_is_a_clear_error(args, message):
     result = CliRunner().invoke(main, args)

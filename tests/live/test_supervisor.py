@@ -24,7 +24,8 @@ def test_ports(geometry):
     assert [dut.get_input_port(i).get_name() for i in range(dut.num_input_ports())] == [
         "pose_cue", "telemetry_age", "run_request"]
     assert [dut.get_output_port(i).get_name() for i in range(dut.num_output_ports())] == [
-        "pose", "pose_rate", "pose_acceleration", "supervisor_mode", "cue_weight"]
+        "pose", "pose_rate", "pose_acceleration", "supervisor_mode", "cue_weight",
+        "feedforward_rate", "feedforward_acceleration"]
     context = dut.CreateDefaultContext()
     np.testing.assert_allclose(dut.GetOutputPort("pose").Eval(context),
                                kinematics.home_pose(geometry) + dut.parked)
@@ -47,6 +48,10 @@ def test_one_step_equals_the_law(geometry):
     np.testing.assert_array_equal(dut.GetOutputPort("pose_rate").Eval(context), out.rate)
     np.testing.assert_array_equal(dut.GetOutputPort("pose_acceleration").Eval(context),
                                   out.acceleration)
+    np.testing.assert_array_equal(dut.GetOutputPort("feedforward_rate").Eval(context),
+                                  out.feedforward_rate)
+    np.testing.assert_array_equal(dut.GetOutputPort("feedforward_acceleration").Eval(context),
+                                  out.feedforward_acceleration)
     assert dut.mode(context) == law.SOFT_START
     assert [e.reason for e in dut.interventions] == [e.reason for e in events]
 

@@ -292,3 +292,75 @@ def test_bad_params_name_the_field(field, value, match):
     params = law.SupervisorParams(**{field: value})
     with pytest.raises(ValueError, match=match):
         law.check_params(params)
+
+
+def _central(values):
+    """(f[k+1] - f[k-1]) / 2h for the interior ticks."""
+    values = np.asarray(values)
+    return (values[2:] - values[:-2]) / (2 * H)
+
+
+def test_feedforward_motion_is_the_analytic_derivative_of_the_pose(geometry):
+    params = law.SupervisorParams(period=H, soft_start_time=0.6)
+    run = Run(geometry, params)
+    ff_rates, ff_accelerations, targets_followed = [], [], []
+
+    def tick(*args, **kwargs):
+        out = run.tick(*args, **kwargs)
+        ff_rates.append(out.feedforward_rate)
+        ff_accelerations.append(out.feedforward_acceleration)
+
+    for _ in range(61):  # the soft start, from parked to neutral
+        tick(age=math.inf)
+    soft = slice(1, 58)  # tick 60 is RUNNING (the limiter's rates), outside the differences
+    cue = np.array([0.08, 0.0, 0.0, 0.0, 0.1, 0.0])
+    for _ in range(60):
+        tick(cue, age=0.0)
+    start = run.k
+    for _ in range(50):
+        tick(cue, age=0.2)  # the return (the stale cue is ignored)
+    ret = slice(start + 1, start + 38)  # inside the quintic (its ends are C2, not C3)
+    T = params.return_time
+    # By hand at u = (t - t_start) / T = 1/3 (tick 13 of the return): the pose is
+    # (1 - s(u)) cue, so its rate is -s'(u) cue / T, s'(1/3) = 30 (1/9) (4/9) = 40/27, and its
+    # acceleration -s''(u) cue / T^2, s''(1/3) = 60 (1/3) (2/3) (1/3) = 40/9.
+    np.testing.assert_allclose(ff_rates[start + 13], -40 / 27 * cue / T, rtol=1e-12)
+    np.testing.assert_allclose(ff_accelerations[start + 13], -40 / 9 * cue / T**2, rtol=1e-12)
+    # Against finite differences of the pose (central: O(h^2), here < 2e-3 m/s and
+    # 0.03 m/s^2 by the quintic's third and fourth derivatives; the limiter's backward
+    # differences, which lag by h/2 and h, are off by ~0.015 m/s and ~0.8 m/s^2).
+    poses, rates = np.array(run.poses), np.array(ff_rates)
+    accelerations = np.array(ff_accelerations)
+    for part in (soft, ret):
+        inner = slice(part.start, part.stop)
+        fd_rate = _central(poses[inner.start - 1:inner.stop + 1])
+        fd_acceleration = _central(rates[inner.start - 1:inner.stop + 1])
+        np.testing.assert_allclose(rates[inner], fd_rate, atol=2e-3)
+        np.testing.assert_allclose(accelerations[inner], fd_acceleration, atol=0.03)
+        assert np.max(np.abs(accelerations[inner])) > 1.0  # a real motion, not zeros
+    limiter_rate = np.array(run.rates)[ret]
+    assert np.max(np.abs(limiter_rate - _central(poses[ret.start - 1:ret.stop + 1]))) > 5e-3
+    # The park (a quintic over park_time) too.
+    for _ in range(200):
+        tick(age=3.0)
+    park_start = next(i for i, m in enumerate(run.modes) if m == law.PARKING)
+    park = slice(park_start + 1, park_start + int(round(params.park_time / H)) - 1)
+    np.testing.assert_allclose(np.array(ff_rates)[park],
+                               _central(np.array(run.poses)[park.start - 1:park.stop + 1]),
+                               atol=2e-3)
+    # On the live cue (not a known blend) they are the limiter's own.
+    np.testing.assert_array_equal(ff_rates[start - 1], run.rates[start - 1])
+
+
+def test_feedforward_motion_falls_back_to_the_limiter_when_it_acts():
+    pose, rate, acceleration = np.full(6, 0.1), np.full(6, 0.2), np.full(6, 0.3)
+    target = np.full(6, 0.1)
+    analytic = (np.full(6, 9.0), np.full(6, 99.0))
+    assert np.all(law.feedforward_motion(pose, rate, acceleration, target, *analytic,
+                                         False)[0] == 9.0)
+    for limited, moved in ((True, target), (False, target + 2e-6)):  # limited, or lagging
+        out = law.feedforward_motion(pose, rate, acceleration, moved, *analytic, limited)
+        np.testing.assert_array_equal(out[0], rate)
+        np.testing.assert_array_equal(out[1], acceleration)
+    out = law.feedforward_motion(pose, rate, acceleration, target, None, None, False)
+    np.testing.assert_array_equal(out[0], rate)

@@ -42,13 +42,18 @@ def _address(text, option):
               help="s from the parked pose to neutral")
 @click.option("--return-time", type=float, default=0.39, show_default=True,
               help="s of the watchdog's return to neutral (a quintic from the frozen pose)")
+@click.option("--feedforward", type=click.Choice(["inverse-dynamics", "none", "preset"]),
+              default="inverse-dynamics", show_default=True,
+              help="the controller's inverse-dynamics feedforward on the supervisor's commanded "
+                   "motion (what lets the loop follow the watchdog's return to neutral); "
+                   "'preset': the preset's control.feedforward")
 @click.option("--spin", type=float, default=1.0, show_default=True,
               help="ms of busy wait before each tick's due time (the rest is time.sleep)")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False),
               help="output folder")
 @engine_option
 def live_command(scenario_path, preset, telemetry, telemetry_peer, rig, rig_bind, rig_wait, meshcat,
-                 duration, soft_start, return_time, spin, out_dir, engine):
+                 duration, soft_start, return_time, feedforward, spin, out_dir, engine):
     """Run the closed loop live: telemetry -> washout -> supervisor -> controller -> plant/rig.
 
     Writes what ``simulate`` writes (signals.npz/.csv, metrics.json, scenario.yaml) plus
@@ -68,6 +73,12 @@ def live_command(scenario_path, preset, telemetry, telemetry_peer, rig, rig_bind
         scenario = load_variant(scenario_path, None, None, preset, None, engine)
     except schema.ConfigError as error:
         fail(error)
+    if feedforward != "preset":
+        scenario.control.feedforward = feedforward
+        if feedforward == "none" and scenario.control.payload_estimate.method != "none":
+            fail(ValueError(f"--feedforward none: the preset's control.payload_estimate "
+                            f"{scenario.control.payload_estimate.method!r} feeds the "
+                            "feedforward; use --feedforward preset or inverse-dynamics"))
     endpoints = []
     try:
         receiver = UdpEndpoint(bind, peer)

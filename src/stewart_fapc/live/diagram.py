@@ -35,9 +35,11 @@ from stewart_fapc.config import schema, validation
 from stewart_fapc.control.blocks.controllers import ControllerHandles, add_controller
 from stewart_fapc.control.blocks.timing import DEFAULT_LEAD, add_tick_loggers
 from stewart_fapc.cueing.washout import add_washout
+from stewart_fapc.live.feedforward import LiveFeedforward
 from stewart_fapc.live.receiver import TelemetryReceiver
 from stewart_fapc.live.supervisor import PoseReference, SafetySupervisor
 from stewart_fapc.live.supervisor_law import SupervisorParams
+from stewart_fapc.loop.diagram import resolve_predictor_delay
 from stewart_fapc.platform.engine import PlatformEngine, add_platform_engine
 from stewart_fapc.platform.kinematics import NUM_LEGS
 
@@ -51,7 +53,12 @@ LIVE_SIGNALS = {
     "supervisor_mode": ("1", "0 parked, 1 soft start, 2 running, 3 parking"),
     "cue_weight": ("1", "the supervisor's cue weight w"),
     "rig_status": ("1", "rig link: 0 ok, 1 holding (no strokes this tick), 2 parked"),
+    "feedforward_pose_rate": ("m/s, rad/s", "the commanded pose's rate the feedforward uses"),
+    "feedforward_pose_acceleration": ("m/s^2, rad/s^2",
+                                      "the commanded pose's acceleration the feedforward uses"),
 }
+# Where the feedforward's pose rate and acceleration come from (build_live_loop).
+FEEDFORWARD_DERIVATIVES = ("analytic", "limiter")
 
 
 def washout_settings(scenario: schema.Scenario):
@@ -76,6 +83,7 @@ class LiveLoop:
     supervisor: SafetySupervisor
     rig: object | None = None  # RigInterface
     loggers: dict = field(default_factory=dict)
+    feedforward: LiveFeedforward | None = None  # with control.feedforward 'inverse-dynamics'
 
     @property
     def period(self) -> float:
@@ -86,6 +94,9 @@ class LiveLoop:
         """The plant at rest at the parked pose (or the rig's strokes ``initial_stroke``),
         the supervisor parked, the controller from that measured stroke."""
         self.supervisor.set_initial_state(root_context)
+        if self.feedforward is not None:
+            self.feedforward.set_initial_state(
+                self.feedforward.GetMyMutableContextFromRoot(root_context))
         if self.engine is not None:
             self.engine.set_pose(root_context, self.supervisor.neutral + self.supervisor.parked)
             port = self.engine.stroke
@@ -97,13 +108,20 @@ class LiveLoop:
 
 def build_live_loop(scenario: schema.Scenario, telemetry, rig=None, meshcat=None,
                     supervisor: SupervisorParams | None = None,
-                    washout_steps: int = 2) -> LiveLoop:
+                    washout_steps: int = 2,
+                    feedforward_derivatives: str = "analytic") -> LiveLoop:
     """The live diagram (module docstring). ``telemetry``: the receiver's
     :class:`~stewart_fapc.live.endpoints.UdpEndpoint`; ``rig``: a
     :class:`~stewart_fapc.live.rig.RigInterface` to use instead of the simulated plant;
     ``meshcat``: a live view (Drake engine, no rig); ``supervisor``: its parameters
     (default :class:`SupervisorParams` at the control period); ``washout_steps``: washout
-    steps per control tick (its period is h / washout_steps)."""
+    steps per control tick (its period is h / washout_steps). With ``control.feedforward``
+    'inverse-dynamics' a :class:`~stewart_fapc.live.feedforward.LiveFeedforward` feeds the
+    controller u_ff on the supervisor's pose and ``feedforward_derivatives``: 'analytic'
+    (its ``feedforward_rate`` and ``feedforward_acceleration``, analytic along its blends)
+    or 'limiter' (its ``pose_rate`` and ``pose_acceleration``, backward differences); a
+    ``control.payload_estimate`` then runs in that block; ``control.delay_compensation``
+    'predictor' takes ``sensors.delay_ticks`` where its own is null, as ``simulate`` does."""
     validation.validate_scenario(scenario)
     h = scenario.control.period
     params = supervisor or SupervisorParams(period=h)
@@ -121,7 +139,16 @@ def build_live_loop(scenario: schema.Scenario, telemetry, rig=None, meshcat=None
     guard = add("safety_supervisor", SafetySupervisor(params, scenario.geometry,
                                                       lead=4 * DEFAULT_LEAD))
     ik = add("pose_reference", PoseReference(scenario.geometry, h))
-    control = scenario.control
+    if feedforward_derivatives not in FEEDFORWARD_DERIVATIVES:
+        raise ValueError(f"feedforward_derivatives: one of {list(FEEDFORWARD_DERIVATIVES)}, got "
+                         f"{feedforward_derivatives!r}")
+    control = resolve_predictor_delay(scenario)
+    feedforward = None
+    if control.feedforward != "none":  # u_ff online, on the supervisor's motion
+        feedforward = add("live_feedforward", LiveFeedforward(scenario, DEFAULT_LEAD))
+        # the estimate runs in LiveFeedforward (the controller's needs a table)
+        control = schema.replace(control, payload_estimate=schema.replace(
+            control.payload_estimate, method="none"))
     fan_ranges = None
     if control.fan.stroke_range is None or control.fan.rate_range is None:
         # No reference known in advance: the stroke and the supervisor's heave rate bound.
@@ -142,6 +169,21 @@ def build_live_loop(scenario: schema.Scenario, telemetry, rig=None, meshcat=None
     connect(ik.GetOutputPort("desired_stroke"), handles.desired_stroke)
     connect(ik.GetOutputPort("desired_rate"), handles.desired_rate)
     connect(ik.GetOutputPort("desired_acceleration"), handles.desired_acceleration)
+    ff_ports = {}
+    if feedforward is not None:
+        rate, acceleration = (("feedforward_rate", "feedforward_acceleration")
+                              if feedforward_derivatives == "analytic"
+                              else ("pose_rate", "pose_acceleration"))
+        for source, sink in (("pose", "pose"), (rate, "pose_rate"),
+                             (acceleration, "pose_acceleration")):
+            connect(guard.GetOutputPort(source), feedforward.GetInputPort(sink))
+        connect(feedforward.GetOutputPort("feedforward_force"),
+                handles.smc.GetInputPort("feedforward_force"))
+        ff_ports = {"feedforward_pose_rate": guard.GetOutputPort(rate),
+                    "feedforward_pose_acceleration": guard.GetOutputPort(acceleration)}
+        if feedforward.law is not None:
+            connect(handles.command, feedforward.GetInputPort("control_force"))
+            ff_ports["payload_estimate"] = feedforward.GetOutputPort("payload_estimate")
     connect(handles.command, dac.get_input_port())
     engine = None
     if rig is None:
@@ -164,6 +206,7 @@ def build_live_loop(scenario: schema.Scenario, telemetry, rig=None, meshcat=None
              "cue_weight": guard.GetOutputPort("cue_weight")}
     for name in ("desired_stroke", "desired_rate", "desired_acceleration"):
         ports[name] = ik.GetOutputPort(name)
+    ports.update(ff_ports)
     if rig is not None:
         ports["rig_status"] = rig.GetOutputPort("rig_status")
     if engine is not None:
@@ -182,7 +225,8 @@ def build_live_loop(scenario: schema.Scenario, telemetry, rig=None, meshcat=None
     diagram.set_name(f"stewart_fapc_live[{scenario.controller}, {handles.compensator}, "
                      f"{'rig' if rig is not None else engine.name}]")
     return LiveLoop(diagram=diagram, scenario=scenario, engine=engine, controller=handles,
-                    receiver=receiver, supervisor=guard, rig=rig, loggers=loggers)
+                    receiver=receiver, supervisor=guard, rig=rig, loggers=loggers,
+                    feedforward=feedforward)
 
 
-__all__ = ["LIVE_SIGNALS", "LiveLoop", "build_live_loop", "washout_settings"]
+__all__ = ["FEEDFORWARD_DERIVATIVES", "LIVE_SIGNALS", "LiveLoop", "build_live_loop", "washout_settings"]

@@ -57,7 +57,11 @@ class SafetySupervisor(LeafSystem):
     * ``pose`` (6, m and rad): the commanded absolute pose q = neutral + dq;
     * ``pose_rate`` (6, m/s and rad/s), ``pose_acceleration`` (6, m/s^2 and rad/s^2);
     * ``supervisor_mode`` (1): the mode number (``law.MODE_NAMES``);
-    * ``cue_weight`` (1): the cue weight w.
+    * ``cue_weight`` (1): the cue weight w;
+    * ``feedforward_rate`` (6, m/s and rad/s), ``feedforward_acceleration`` (6, m/s^2 and
+      rad/s^2): the commanded pose's rate and acceleration for the inverse-dynamics
+      feedforward, analytic along the quintic blends (soft start, return, park), else the
+      limiter's (:func:`~stewart_fapc.live.supervisor_law.feedforward_motion`).
 
     ``interventions`` lists every :class:`~stewart_fapc.live.supervisor_law.Intervention`
     of the run (reset by :meth:`set_initial_state`).
@@ -78,13 +82,15 @@ class SafetySupervisor(LeafSystem):
         self._cue = self.DeclareVectorInputPort(name="pose_cue", size=6)
         self._age = self.DeclareVectorInputPort(name="telemetry_age", size=1)
         self._run = self.DeclareVectorInputPort(name="run_request", size=1)
-        # [supervisor state (law.STATE_SIZE), acceleration (6), weight]
+        # [supervisor state (law.STATE_SIZE), acceleration (6), weight, feedforward rate (6),
+        #  feedforward acceleration (6)]
         self._state = self.DeclareDiscreteState(self._initial())
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=period, offset_sec=period - lead,
                                                 update=self._update)
         n = law.STATE_SIZE
         views = {"pose": (12, 18), "pose_rate": (18, 24), "pose_acceleration": (n, n + 6),
-                 "supervisor_mode": (0, 1), "cue_weight": (n + 6, n + 7)}
+                 "supervisor_mode": (0, 1), "cue_weight": (n + 6, n + 7),
+                 "feedforward_rate": (n + 7, n + 13), "feedforward_acceleration": (n + 13, n + 19)}
         for name, (begin, end) in views.items():
             offset = self.neutral if name == "pose" else 0.0
             self.DeclareVectorOutputPort(
@@ -94,7 +100,7 @@ class SafetySupervisor(LeafSystem):
                 prerequisites_of_calc={self.xd_ticket()})
 
     def _initial(self) -> np.ndarray:
-        return np.concatenate([law.state_to_vector(law.initial_state(self.parked)), np.zeros(7)])
+        return np.concatenate([law.state_to_vector(law.initial_state(self.parked)), np.zeros(19)])
 
     def set_initial_state(self, context) -> None:
         """At rest at the parked pose (own or root context); clears ``interventions``."""
@@ -125,7 +131,8 @@ class SafetySupervisor(LeafSystem):
             self.parked, self.strokes_of, self.stroke_limits)
         self.interventions.extend(events)
         discrete_state.set_value(self._state, np.concatenate(
-            [law.state_to_vector(new), output.acceleration, [output.weight]]))
+            [law.state_to_vector(new), output.acceleration, [output.weight],
+             output.feedforward_rate, output.feedforward_acceleration]))
 
     def mode(self, context) -> int:
         """The current mode (own or root context)."""

@@ -39,6 +39,12 @@ deceleration as margin for the discrete steps). So |v| <= v_max and
 Every intervention (mode change, watchdog, a limit starting or ceasing to act)
 is an :class:`Intervention` with the tick's time and a reason.
 
+For the inverse-dynamics feedforward each tick also gives the commanded pose's rate and
+acceleration in closed form where the target is one of the quintic blends (soft start,
+return, park: d/dt of q_0 + (q_1 - q_0) s(u), u = (t - t_0) / T, is (q_1 - q_0) s'(u) / T,
+and s''(u) / T^2 for the acceleration) and the limiter passes it on; otherwise the
+limiter's backward differences (:func:`feedforward_motion`).
+
 The return's duration. The quintic (the minimum-jerk profile, Flash & Hogan 1985)
 over T moves a distance d with peak rate 1.875 d / T and peak acceleration
 5.7735 d / T^2 (:func:`quintic_return_time` inverts these), so it keeps within
@@ -170,6 +176,9 @@ class SupervisorOutput:
     rate: np.ndarray  # (6,) m/s, rad/s
     acceleration: np.ndarray  # (6,) m/s^2, rad/s^2
     weight: float  # the cue weight w
+    # The rate and acceleration for the feedforward (:func:`feedforward_motion`), (6,) each.
+    feedforward_rate: np.ndarray = None  # m/s, rad/s
+    feedforward_acceleration: np.ndarray = None  # m/s^2, rad/s^2
 
 
 def quintic(s):
@@ -250,6 +259,27 @@ def rate_acceleration_limit(pose, rate, previous_target, target, h, v_max, a_max
             bool(np.any(wanted != unlimited)), bool(np.any(new_rate != wanted)))
 
 
+FOLLOW_TOLERANCE = 1e-6  # m or rad: the limiter's pose "is" the target within this
+
+
+def feedforward_motion(pose, rate, acceleration, target, target_rate, target_acceleration,
+                       limited: bool):
+    """(rate, acceleration) of the commanded pose for the feedforward, (6,) each.
+
+    The analytic derivatives of the target (``target_rate``, ``target_acceleration``: the
+    soft start's, the return's and the park's quintic blends, differentiated in closed
+    form) where it has them, the limiter passed it on (``limited`` False) and the pose is
+    the target within ``FOLLOW_TOLERANCE``; otherwise (the live cue, whose derivatives are
+    not known in closed form, or a limited or lagging pose) the limiter's own ``rate`` and
+    ``acceleration``: the backward differences of its double-integrator trajectory,
+    dq'[k] = (dq[k] - dq[k-1]) / h and dq''[k] = (dq'[k] - dq'[k-1]) / h, which lag the
+    analytic ones by h / 2 and h."""
+    if (target_rate is None or limited
+            or np.max(np.abs(np.asarray(pose) - np.asarray(target))) > FOLLOW_TOLERANCE):
+        return np.asarray(rate, float).copy(), np.asarray(acceleration, float).copy()
+    return np.asarray(target_rate, float).copy(), np.asarray(target_acceleration, float).copy()
+
+
 def supervise(params: SupervisorParams, state: SupervisorState, t: float, cue,
               telemetry_age: float, run: bool, parked_offset, strokes_of, stroke_limits):
     """One tick at time ``t`` (s). ``cue`` (6,) the washout's pose offset (m, rad),
@@ -305,18 +335,33 @@ def supervise(params: SupervisorParams, state: SupervisorState, t: float, cue,
     # The target of this tick.
     active = [False] * len(LIMITERS)
     weight = 0.0
+    # The target's analytic rate and acceleration where it is a known blend (None: the cue).
+    target_rate = target_acceleration = None
     if mode == PARKED:
         target = parked
+        target_rate, target_acceleration = np.zeros(6), np.zeros(6)
     elif mode == SOFT_START:
-        s, _, _ = quintic((t - state.mode_start) / params.soft_start_time)
+        T = params.soft_start_time
+        s, ds, dds = quintic((t - state.mode_start) / T)
         target = state.blend_from * (1.0 - s)
+        target_rate, target_acceleration = -state.blend_from * (ds / T), -state.blend_from * (
+            dds / T**2)
     elif mode == PARKING:
-        s, _, _ = quintic((t - state.mode_start) / params.park_time)
+        T = params.park_time
+        s, ds, dds = quintic((t - state.mode_start) / T)
         target = state.blend_from + s * (parked - state.blend_from)
+        target_rate = (parked - state.blend_from) * (ds / T)
+        target_acceleration = (parked - state.blend_from) * (dds / T**2)
     elif state.returning:  # the frozen pose to neutral; the (stale) cue is not used
         weight = _weight(state, t, params)
         ratio = weight / state.return_weight if state.return_weight > 0 else 0.0
         target = ratio * state.return_from
+        T = params.return_time
+        _, ds, dds = quintic((t - state.weight_start) / T)
+        gain = ((state.weight_to - state.weight_from) / state.return_weight
+                if state.return_weight > 0 else 0.0)
+        target_rate = gain * (ds / T) * state.return_from
+        target_acceleration = gain * (dds / T**2) * state.return_from
     else:
         cue = np.asarray(cue, dtype=float)
         if not np.all(np.isfinite(cue)):  # cannot come from validated telemetry; never passed on
@@ -342,14 +387,17 @@ def supervise(params: SupervisorParams, state: SupervisorState, t: float, cue,
                 dofs = np.flatnonzero(np.abs(np.asarray(cue, float)) > np.asarray(params.pose_limit))
                 detail = " (" + ", ".join(DOFS[j] for j in dofs) + ")"
             log(Intervention(t, f"{name} {'acting' if now else 'released'}{detail}"))
+    ff_rate, ff_acceleration = feedforward_motion(pose, rate, acceleration, target, target_rate,
+                                                  target_acceleration, active[2] or active[3])
     state = replace(state, pose=pose, rate=rate, target=np.asarray(target, dtype=float).copy(),
                     active=tuple(active))
     return state, SupervisorOutput(pose=pose, rate=rate, acceleration=acceleration,
-                                   weight=weight), events
+                                   weight=weight, feedforward_rate=ff_rate,
+                                   feedforward_acceleration=ff_acceleration), events
 
 
-__all__ = ["DOFS", "LIMITERS", "MODE_NAMES", "PARKED", "PARKING", "RUNNING", "SOFT_START",
+__all__ = ["DOFS", "FOLLOW_TOLERANCE", "LIMITERS", "MODE_NAMES", "PARKED", "PARKING", "RUNNING", "SOFT_START",
            "Intervention", "SupervisorOutput", "SupervisorParams", "SupervisorState",
-           "check_params", "initial_state", "limit_to_strokes", "quintic", "quintic_return_time",
+           "check_params", "feedforward_motion", "initial_state", "limit_to_strokes", "quintic", "quintic_return_time",
            "rate_acceleration_limit", "state_from_vector", "state_to_vector", "supervise",
            "time_optimal_return_time"]

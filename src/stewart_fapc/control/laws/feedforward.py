@@ -98,6 +98,14 @@ def angular_motion(angles, rates, accelerations):
     return omega, np.einsum("nij,nj->ni", T, accelerations) + np.einsum("nij,nj->ni", Td, rates)
 
 
+def _cross(a, b) -> np.ndarray:
+    """a x b over the last axis (size 3), broadcast: the products and differences of
+    ``np.cross`` (bit-identical), without its axis handling (about 0.1 ms a call)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _batch(value, name: str) -> np.ndarray:
     array = np.asarray(value, dtype=float)
     if array.shape[-1:] != (6,) or array.ndim > 2:
@@ -139,32 +147,32 @@ def inverse_dynamics_forces(model: InverseDynamicsModel, pose, pose_rate, pose_a
     L = np.linalg.norm(l, axis=-1)
     n = l / L[..., None]
     wb, wdb = (np.broadcast_to(x[:, None, :], Rp.shape) for x in (w, wd))
-    v_p = qd[:, None, :3] + np.cross(wb, Rp)
-    a_p = qdd[:, None, :3] + np.cross(wdb, Rp) + np.cross(wb, np.cross(wb, Rp))
+    v_p = qd[:, None, :3] + _cross(wb, Rp)
+    a_p = qdd[:, None, :3] + _cross(wdb, Rp) + _cross(wb, _cross(wb, Rp))
     L_dot = np.sum(n * v_p, axis=-1)
     L_ddot = np.sum(n * a_p, axis=-1) + (np.sum(v_p * v_p, axis=-1) - L_dot ** 2) / L
-    w_leg = np.cross(n, v_p) / L[..., None]
-    wd_leg = (np.cross(n, a_p) - 2.0 * L_dot[..., None] * w_leg) / L[..., None]
-    n_dot = np.cross(w_leg, n)
-    n_ddot = np.cross(wd_leg, n) + np.cross(w_leg, np.cross(w_leg, n))
+    w_leg = _cross(n, v_p) / L[..., None]
+    wd_leg = (_cross(n, a_p) - 2.0 * L_dot[..., None] * w_leg) / L[..., None]
+    n_dot = _cross(w_leg, n)
+    n_ddot = _cross(wd_leg, n) + _cross(w_leg, _cross(w_leg, n))
     e1 = np.broadcast_to(model.barrel_com, L.shape)
     e2 = L - model.rod_com_to_tip
     a1 = e1[..., None] * n_ddot
     a2 = L_ddot[..., None] * n + 2.0 * L_dot[..., None] * n_dot + e2[..., None] * n_ddot
     m1, m2 = model.barrel_mass[:, None], model.rod_mass[:, None]
-    H = (np.cross(n, m1 * e1[..., None] * (a1 - g_vec)) + np.cross(n, m2 * e2[..., None] * (a2 - g_vec))
+    H = (_cross(n, m1 * e1[..., None] * (a1 - g_vec)) + _cross(n, m2 * e2[..., None] * (a2 - g_vec))
          + (model.barrel_transverse + model.rod_transverse)[:, None] * wd_leg)
-    F_perp = np.cross(n, H) / L[..., None]
+    F_perp = _cross(n, H) / L[..., None]
     # Platform (N, 3).
     r_c = np.einsum("nij,j->ni", R, model.com)
     I_w = np.einsum("nij,jk,nlk->nil", R, model.inertia, R)
-    a_c = qdd[:, :3] + np.cross(wd, r_c) + np.cross(w, np.cross(w, r_c))
+    a_c = qdd[:, :3] + _cross(wd, r_c) + _cross(w, _cross(w, r_c))
     force = model.mass * (a_c - g_vec)
-    moment = (np.einsum("nij,nj->ni", I_w, wd) + np.cross(w, np.einsum("nij,nj->ni", I_w, w))
-              + np.cross(r_c, force))
+    moment = (np.einsum("nij,nj->ni", I_w, wd) + _cross(w, np.einsum("nij,nj->ni", I_w, w))
+              + _cross(r_c, force))
     wrench = np.concatenate([force - F_perp.sum(axis=1),
-                             moment - np.cross(Rp, F_perp).sum(axis=1)], axis=-1)
-    J_w = np.concatenate([n, np.cross(Rp, n)], axis=-1)  # (N, 6 legs, 6)
+                             moment - _cross(Rp, F_perp).sum(axis=1)], axis=-1)
+    J_w = np.concatenate([n, _cross(Rp, n)], axis=-1)  # (N, 6 legs, 6)
     f_n = np.linalg.solve(np.swapaxes(J_w, -1, -2), wrench[..., None])[..., 0]
     f = f_n + model.rod_mass * np.sum(n * (a2 - g_vec), axis=-1)
     if viscous:

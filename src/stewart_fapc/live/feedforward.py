@@ -1,0 +1,130 @@
+"""The inverse-dynamics feedforward of the live loop, fed by the supervisor's commanded motion.
+
+::
+
+    SafetySupervisor pose, feedforward_rate, feedforward_acceleration ─► LiveFeedforward
+        ─► feedforward_force ─► DigitalController (its input port of that name)
+    DigitalController control_force ─► LiveFeedforward (with the payload estimate only)
+
+In ``simulate`` the feedforward is a table over the reference known in advance
+(:class:`~stewart_fapc.control.blocks.feedforward.FeedforwardTable`); live, the reference
+is the supervisor's, one tick at a time, so :class:`LiveFeedforward` evaluates u_ff =
+:func:`~stewart_fapc.control.laws.feedforward.inverse_dynamics_forces` of the nominal
+model (:func:`~stewart_fapc.control.blocks.feedforward.feedforward_model`) on the
+supervisor's commanded pose and its rate and acceleration at tick k (Dasgupta &
+Mruthyunjaya 1998; Tsai 2000; the law's docstring). The rate and acceleration are the
+analytic derivatives of the supervisor's quintic blends where it has them (the return to
+neutral, the soft start, the park) and the limiter's backward differences on the live
+cue (:func:`~stewart_fapc.live.supervisor_law.feedforward_motion`).
+
+With ``control.payload_estimate`` on, the block also keeps the payload estimate m^
+(:class:`~stewart_fapc.control.laws.payload_estimate.PayloadEstimator`, Ioannou & Sun
+1996 Eq. 4.3.35 with projection) as its discrete state: u_ff(m^) = u_ff(m_n) + (m^ - m_n)
+phi with phi = (u_ff(m_n + delta) - u_ff(m_n)) / delta (exact: u_ff is affine in m), and
+after the controller's tick (at t_k - ``lead`` / 2) m^[k+1] from u[k] and the u_ff(m^[k])
+it used, as :class:`~stewart_fapc.control.blocks.payload_estimate.PayloadAdaptiveFeedforward`
+does in the fused controller of a simulation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stewart_fapc.control.blocks.feedforward import feedforward_model
+from stewart_fapc.control.blocks.payload_estimate import REGRESSOR_DELTA, payload_regressor_model
+from stewart_fapc.control.laws.feedforward import inverse_dynamics_forces
+from stewart_fapc.control.laws.payload_estimate import PayloadEstimator, payload_regressor
+from stewart_fapc.systems import LeafSystem
+
+MOTION_INPUTS = ("pose", "pose_rate", "pose_acceleration")
+
+
+class LiveFeedforward(LeafSystem):
+    """u_ff of the nominal model on the supervisor's commanded motion (module docstring).
+
+    Input ports: ``pose`` (6, m and rad, absolute, Bryant), ``pose_rate`` (6, m/s and
+    rad/s), ``pose_acceleration`` (6, m/s^2 and rad/s^2); with the payload estimate also
+    ``control_force`` (6, N: the controller's held u[k]).
+
+    Output ports: ``feedforward_force`` (6, N per leg, positive pushing the leg longer);
+    with the payload estimate ``payload_estimate`` (1, kg: m^, the state).
+
+    Args: ``scenario`` (its ``control.feedforward_model``, ``control.payload_estimate``,
+    geometry and inertia), ``lead`` (s: the estimate updates at t_k - lead / 2).
+    """
+
+    __slots__ = ()
+
+    def __init__(self, scenario, lead: float):
+        super().__init__()
+        control = scenario.control
+        self.model = feedforward_model(scenario)
+        self.law = None
+        period = float(control.period)
+        self._inputs = [self.DeclareVectorInputPort(name=name, size=6) for name in MOTION_INPUTS]
+        motion = {self.input_port_ticket(port.get_index()) for port in self._inputs}
+        if control.payload_estimate.method != "none":
+            params = control.payload_estimate
+            self.heavier = payload_regressor_model(scenario)
+            nominal = float(control.feedforward_model.payload_mass)
+            self.law = PayloadEstimator(params.time_constant, params.mass_bounds, nominal, period)
+            initial = nominal if params.initial_mass is None else params.initial_mass
+            self.initial_payload = self.law.check_initial(initial)
+            self._force_input = self.DeclareVectorInputPort(name="control_force", size=6)
+            self._mass = self.DeclareDiscreteState([self.initial_payload])
+            self.DeclareStateOutputPort("payload_estimate", self._mass)
+            self.DeclarePeriodicDiscreteUpdateEvent(period_sec=period,
+                                                    offset_sec=period - 0.5 * lead,
+                                                    update=self._update)
+        self._cache = self.declare_cache("nominal u_ff and regressor", self._calc_nominal,
+                                         prerequisites_of_calc=motion)
+        prerequisites = {self.cache_ticket(self._cache)}
+        if self.law is not None:
+            prerequisites.add(self.xd_ticket())
+        self.DeclareVectorOutputPort(name="feedforward_force", size=6, calc=self._calc_force,
+                                     prerequisites_of_calc=prerequisites)
+
+    def _calc_nominal(self, context, value) -> None:
+        q, qd, qdd = (port.Eval(context) for port in self._inputs)
+        try:
+            force = inverse_dynamics_forces(self.model, q, qd, qdd)
+            regressor = None
+            if self.law is not None:
+                regressor = payload_regressor(force, inverse_dynamics_forces(self.heavier, q, qd, qdd),
+                                              self.law.nominal_mass,
+                                              self.law.nominal_mass + REGRESSOR_DELTA)
+        except ValueError as error:
+            raise RuntimeError(f"{self.get_name()} at t = {context.get_time():.6g} s: "
+                               f"{error}") from error
+        value.set_value((force, regressor))
+
+    def payload(self, context) -> float:
+        """m^ in ``context`` (this system's), kg."""
+        return float(context.get_discrete_state(self._mass).value()[0])
+
+    def _force(self, context) -> np.ndarray:
+        force, regressor = self.eval_cache(self._cache, context)
+        if self.law is None:
+            return force
+        return self.law.feedforward(self.payload(context), force, regressor)
+
+    def _calc_force(self, context, output) -> None:
+        output.SetFromVector(self._force(context))
+
+    def set_initial_state(self, context) -> None:
+        """m^ = its initial value (``payload_estimate.initial_mass``) in this system's context."""
+        if self.law is not None:
+            context.SetDiscreteState(self._mass, [self.initial_payload])
+
+    def _update(self, context, discrete_state) -> None:
+        _, regressor = self.eval_cache(self._cache, context)
+        try:
+            step = self.law.step(self.payload(context), self._force_input.Eval(context),
+                                 self._force(context), regressor,
+                                 where=f"at t = {context.get_time():.6g} s")
+        except ValueError as error:
+            raise RuntimeError(f"{self.get_name()}: {error}") from error
+        discrete_state.set_value(self._mass, [step.payload_mass])
+
+
+__all__ = ["LiveFeedforward", "MOTION_INPUTS"]
