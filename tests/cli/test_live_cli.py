@@ -63,6 +63,8 @@ def test_live_on_a_short_replay_writes_what_simulate_writes(tmp_path):
         assert name in signals, name
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert "max_peak_error_mm" in metrics and "per_actuator" in metrics
+    assert metrics["feedforward"] == "inverse-dynamics"  # live's default
+    assert "feedforward_force" in signals and "feedforward_pose_acceleration" in signals
     live = metrics["live"]
     assert live["telemetry"]["accepted"] > 50 and live["final_mode"] == 0  # parked at the end
     assert live["ticks"] == len(np.load(tmp_path / "ticks.npz")["lateness_s"])

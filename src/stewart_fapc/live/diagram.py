@@ -7,6 +7,12 @@
                                               ▲ run_request (the runner)             ▼
     measured stroke ◄── plant engine (in process) or RigInterface (UDP) ◄── valve_command (u / K_sv)
 
+With ``control.feedforward`` 'inverse-dynamics' a
+:class:`~stewart_fapc.live.feedforward.LiveFeedforward` takes the supervisor's pose and its
+analytic rate and acceleration and feeds u_ff to the controller's ``feedforward_force``
+input (evaluated when the controller reads it, at t_k - 2 L; the payload estimate, if on,
+steps at t_k - L/2).
+
 The controller, the DAC gain and the plant engine are those of
 :func:`stewart_fapc.loop.diagram.build_closed_loop` (the fused
 :class:`~stewart_fapc.control.blocks.digital_controller.DigitalController` with its

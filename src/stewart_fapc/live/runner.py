@@ -275,6 +275,8 @@ def _result(loop: LiveLoop, context, wall: float, ticks: TickRecord) -> Simulati
     })
     if loop.rig is not None:
         result_metrics["live"]["rig"] = loop.rig.statistics()
+    if scenario.control.feedforward != "none":  # as simulate's metrics
+        result_metrics["feedforward"] = scenario.control.feedforward
     scenario = copy.deepcopy(scenario)
     scenario.duration = float(context.get_time())
     return SimulationResult(scenario=scenario, signals=signals, metrics=result_metrics,

@@ -149,3 +149,13 @@ def test_bad_input_is_named(argument, value, message):
 def test_a_bad_scale_is_named():
     with pytest.raises(ValueError, match="feedforward_model.scale: must be a finite factor > 0"):
         feedforward_model(SCENARIO).scaled(0.0)
+
+
+def test_its_cross_product_is_numpys_bit_for_bit():
+    from stewart_fapc.control.laws.feedforward import _cross
+
+    rng = np.random.default_rng(11)
+    a, b = rng.normal(size=(7, 6, 3)), rng.normal(size=(7, 6, 3))
+    np.testing.assert_array_equal(_cross(a, b), np.cross(a, b))
+    np.testing.assert_array_equal(_cross(a[:, :1], b), np.cross(a[:, :1], b))  # broadcast
+    np.testing.assert_array_equal(_cross(np.array([1.0, 0, 0]), np.array([0, 1.0, 0])), [0, 0, 1])
