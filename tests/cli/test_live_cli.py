@@ -63,6 +63,8 @@ def test_live_on_a_short_replay_writes_what_simulate_writes(tmp_path):
         assert name in signals, name
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert "max_peak_error_mm" in metrics and "per_actuator" in metrics
+    assert metrics["feedforward"] == "inverse-dynamics"  # live's default
+    assert "feedforward_force" in signals and "feedforward_pose_acceleration" in signals
     live = metrics["live"]
     assert live["telemetry"]["accepted"] > 50 and live["final_mode"] == 0  # parked at the end
     assert live["ticks"] == len(np.load(tmp_path / "ticks.npz")["lateness_s"])
@@ -136,6 +138,8 @@ def test_telemetry_replay_sends_the_drive():
     (["live", "--telemetry", "udp://127.0.0.1:0", "--return-time", "-1", "--out", "x"],
      "supervisor.return_time"),
     (["live", "--telemetry", "udp://127.0.0.1:0", "--spin", "20", "--out", "x"], "spin"),
+    (["live", "--telemetry", "udp://127.0.0.1:0", "--preset", "robust", "--feedforward", "none",
+      "--out", "x"], "--feedforward none: the preset's control.payload_estimate"),
 ])
 def test_bad_input_is_a_clear_error(args, message):
     result = CliRunner().invoke(main, args)
