@@ -1,6 +1,8 @@
 """Solve time per MPC step of the predictive cueing (issue 20's target: p99 <= 5 ms).
 
-Runs the MPC (preview; no preview with the tuned live parameters,
+Runs the MPC (preview with the default weights; preview with the tuned weights,
+:data:`stewart_fapc.cueing.mpc_preview.PREVIEW`, and the drive's box factor from
+``--box-fit-json``; no preview with the tuned live parameters,
 :data:`stewart_fapc.cueing.mpc_tuning.LIVE`) on each drive and reports, per MPC step, median and
 p99 of:
 - ``solve``: the wall time of the ``OsqpSolver.Solve`` calls of the step (one per
@@ -26,7 +28,7 @@ import time
 import numpy as np
 
 from stewart_fapc.config import schema
-from stewart_fapc.cueing import drives, mpc, mpc_tuning
+from stewart_fapc.cueing import drives, mpc, mpc_preview, mpc_tuning
 from stewart_fapc.files import atomic_write_text
 
 
@@ -55,12 +57,17 @@ def _stats(name, values_ms) -> dict:
             f"{name}_max_ms": float(np.max(v))}
 
 
-def measure(drive: str, preview: bool) -> dict:
-    """One drive, one mode: the per-step figures (module docstring)."""
+MODES = ("no preview (tuned)", "preview", "preview (tuned)")
+
+
+def measure(drive: str, mode: str, box_scale: float = 1.0) -> dict:
+    """One drive, one mode (:data:`MODES`): the per-step figures (module docstring)."""
     vehicle = drives.drive(drive)
     reference = schema.WashoutReference(vehicle=drives.drive_source(drive), cueing="mpc")
-    # Without preview: the tuned live parameters (the comparison's "MPC (no preview)" row).
-    reference.mpc = schema.MpcParams() if preview else mpc_tuning.live_params()
+    # The comparison's rows "MPC (no preview)", "MPC (preview)" and "MPC (preview, tuned)".
+    preview = mode != "no preview (tuned)"
+    reference.mpc = {"preview": schema.MpcParams(), "no preview (tuned)": mpc_tuning.live_params()}.get(
+        mode) or mpc_preview.preview_params(mpc_preview.PREVIEW, box_scale)
     dut = mpc.CueingMpc(reference.mpc, reference.vestibular, reference.head_position, 9.81)
     dut.solver = Recording()
     per_step, solve = [], dut.solve
@@ -77,7 +84,8 @@ def measure(drive: str, preview: bool) -> dict:
     response = mpc.run_mpc(reference, vehicle, vehicle.end_time, dut)
     wall = time.perf_counter() - start
     ms = 1e3 * np.array(per_step)
-    row = {"drive": drive, "preview": preview, "steps": response.steps, "failures": response.failures,
+    row = {"drive": drive, "mode": mode, "preview": preview, "box_scale": box_scale, "steps": response.steps,
+           "failures": response.failures,
            "qp_groups": [list(g) for g in dut.groups], "run_wall_s": wall}
     for k, name in enumerate(("solve", "cpu", "osqp_setup", "osqp", "step")):
         row.update(_stats(name, ms[:, k]))
@@ -88,14 +96,21 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--drives", nargs="+", default=list(drives.DRIVES), choices=drives.DRIVES)
     parser.add_argument("--json", default="docs/benchmarks/mpc_solve_time.json")
+    parser.add_argument("--box-fit-json", default="docs/benchmarks/predictive_cueing.json",
+                        help="a predictive_cueing.py JSON whose preview_box_fit gives the tuned preview's "
+                             "box factor per drive (1 where it has none)")
     args = parser.parse_args(argv)
+    fit = {}
+    if os.path.exists(args.box_fit_json):
+        with open(args.box_fit_json) as stream:
+            fit = json.load(stream).get("preview_box_fit", {})
     load_before = os.getloadavg()
     out = []
     for drive in args.drives:
-        for preview in (False, True):
-            row = measure(drive, preview)
+        for mode in MODES:
+            row = measure(drive, mode, float(fit.get(drive, {}).get("box_scale", 1.0)))
             out.append(row)
-            print(f"{drive:18s} preview {preview!s:5s} steps {row['steps']:5d} failures {row['failures']} "
+            print(f"{drive:18s} {mode:18s} steps {row['steps']:5d} failures {row['failures']} "
                   f"solve median {row['solve_median_ms']:.2f} p99 {row['solve_p99_ms']:.2f} ms; "
                   f"cpu median {row['cpu_median_ms']:.2f} p99 {row['cpu_p99_ms']:.2f} ms; "
                   f"osqp setup median {row['osqp_setup_median_ms']:.2f} ms, osqp total median "

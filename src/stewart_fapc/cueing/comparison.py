@@ -18,16 +18,26 @@ from stewart_fapc.config import loader, schema
 from stewart_fapc.cueing import drives, evaluation, mpc_tuning
 
 ROWS = ("classical (default)", "classical (tuned)", "MPC (no preview, held)", "MPC (no preview)",
-        "MPC (preview)")
+        "MPC (preview)", "MPC (preview, tuned)")
 # "MPC (no preview, held)": the issue's live mode, the present sample held over the horizon,
 # default weights; "MPC (no preview)": its prediction and weights tuned on training drives
-# that are not these drives (stewart_fapc.cueing.mpc_tuning.LIVE).
+# that are not these drives (stewart_fapc.cueing.mpc_tuning.LIVE); "MPC (preview)": the default
+# weights and box; "MPC (preview, tuned)": the weights tuned as the washout was and the box fitted
+# to the tuned washout's stroke use on the drive (stewart_fapc.cueing.mpc_preview).
 
 
-def reference_for(row: str, drive: str, tuned: schema.WashoutParams | None) -> schema.WashoutReference:
-    """The WashoutReference of a table row on a drive (:data:`ROWS`, :data:`drives.DRIVES`)."""
+def reference_for(row: str, drive: str, tuned: schema.WashoutParams | None,
+                  preview_mpc: schema.MpcParams | None = None) -> schema.WashoutReference:
+    """The WashoutReference of a table row on a drive (:data:`ROWS`, :data:`drives.DRIVES`);
+    ``preview_mpc``: the MPC parameters of "MPC (preview, tuned)" on this drive
+    (:func:`stewart_fapc.cueing.mpc_preview.preview_params` with the drive's box factor)."""
     reference = schema.WashoutReference(vehicle=drives.drive_source(drive))
-    if row == "classical (tuned)":
+    if row == "MPC (preview, tuned)":
+        if preview_mpc is None:
+            raise ValueError("MPC (preview, tuned): needs its MPC parameters (preview_mpc)")
+        reference.cueing = "mpc"
+        reference.mpc = copy.deepcopy(preview_mpc)
+    elif row == "classical (tuned)":
         if tuned is None:
             raise ValueError("classical (tuned): needs the tuned washout parameters")
         reference.washout = copy.deepcopy(tuned)
@@ -43,12 +53,12 @@ def reference_for(row: str, drive: str, tuned: schema.WashoutParams | None) -> s
 
 
 def run_row(row: str, drive: str, tuned=None, engine: str = "mujoco", duration: float | None = None,
-            scenario: schema.Scenario | None = None) -> dict:
+            scenario: schema.Scenario | None = None, preview_mpc: schema.MpcParams | None = None) -> dict:
     """Simulate one row on one drive through the closed loop; its figures (JSON-safe)."""
     from stewart_fapc import simulate
 
     s = copy.deepcopy(scenario or loader.load_scenario())
-    s.reference = reference_for(row, drive, tuned)
+    s.reference = reference_for(row, drive, tuned, preview_mpc)
     s.plant.engine = engine
     s.duration = float(duration if duration is not None else drives.drive(drive).end_time)
     result = simulate(s)
@@ -105,11 +115,12 @@ def _change(new, old):
     return (new - old) / old if old else float("nan")
 
 
-def targets_markdown(rows: list[dict]) -> str:
+def targets_markdown(rows: list[dict], preview: str = "MPC (preview)") -> str:
     """Issue 20's targets per drive, against the tuned classical washout: the change of the
     sensed-error RMS (specific force and angular rate, totals over the axes) with and without
-    preview, and for the preview MPC the stroke use, false-cue time and stroke violations."""
-    lines = ["### Targets (against the classical washout, tuned)", "",
+    preview, and for the preview MPC (the row ``preview``) the stroke use, false-cue time and
+    stroke violations."""
+    lines = [f"### Targets (against the classical washout, tuned; with preview: {preview})", "",
              "Change of the sensed-error RMS (negative: lower). Targets: MPC with preview <= -30 % "
              "on both, equal or smaller stroke use, no stroke violation (stroke use < 1), fewer "
              "false cues; without preview <= -10 %.", "",
@@ -118,7 +129,7 @@ def targets_markdown(rows: list[dict]) -> str:
              "|---|---|---|---|---|---|---|---|"]
     by = {(r["drive"], r["row"]): r for r in rows}
     for drive in dict.fromkeys(r["drive"] for r in rows):
-        tuned, pre, nop = (by.get((drive, row)) for row in ("classical (tuned)", "MPC (preview)",
+        tuned, pre, nop = (by.get((drive, row)) for row in ("classical (tuned)", preview,
                                                             "MPC (no preview)"))
         if tuned is None or pre is None or nop is None:
             continue
@@ -149,4 +160,26 @@ def no_preview_markdown(rows: list[dict]) -> str:
         cells = [f"{100 * _change(r[k], base[k]):+.1f} %" for r in (held, live) for k in (f_key, w_key)]
         lines.append(f"| {drive} | " + " | ".join(cells) + f" | {held['stroke_use']:.3f} / "
                      f"{live['stroke_use']:.3f} / {base['stroke_use']:.3f} |")
+    return "\n".join(lines) + "\n"
+
+
+def preview_markdown(rows: list[dict]) -> str:
+    """With preview, the default weights and box against the tuned weights and fitted box
+    (:mod:`stewart_fapc.cueing.mpc_preview`): the change of the sensed-error RMS against the
+    tuned classical washout, the stroke use and the false-cue time."""
+    lines = ["### With preview: default against tuned weights and fitted box", "",
+             "Change of the sensed-error RMS against the classical washout (tuned); target <= -30 %.",
+             "", "| drive | default: f | default: ω | tuned: f | tuned: ω | stroke use default / tuned / "
+             "washout | false cues default / tuned / washout (s) |", "|---|---|---|---|---|---|---|"]
+    by = {(r["drive"], r["row"]): r for r in rows}
+    f_key, w_key = "sensed_rms_specific_force_total_m_s2", "sensed_rms_angular_rate_total_deg_s"
+    for drive in dict.fromkeys(r["drive"] for r in rows):
+        base, default, tuned = (by.get((drive, row)) for row in ("classical (tuned)", "MPC (preview)",
+                                                                 "MPC (preview, tuned)"))
+        if base is None or default is None or tuned is None:
+            continue
+        cells = [f"{100 * _change(r[k], base[k]):+.1f} %" for r in (default, tuned) for k in (f_key, w_key)]
+        lines.append(f"| {drive} | " + " | ".join(cells) + f" | {default['stroke_use']:.3f} / "
+                     f"{tuned['stroke_use']:.3f} / {base['stroke_use']:.3f} | {default['false_cue_time_s']:.2f} / "
+                     f"{tuned['false_cue_time_s']:.2f} / {base['false_cue_time_s']:.2f} |")
     return "\n".join(lines) + "\n"
