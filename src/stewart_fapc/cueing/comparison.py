@@ -1,5 +1,6 @@
 """The cueing comparison through the closed loop: classical (default), classical (tuned),
-MPC (no preview), MPC (preview) on each drive, and its markdown table.
+MPC (no preview, held), MPC (no preview), MPC (preview), MPC (preview, tuned) on each drive
+(:data:`ROWS`), and its markdown tables.
 
 Each row's reference runs through the scenario's closed loop (default preset, the chosen
 engine) for the drive's length; the metrics are the closed loop's ``metrics["cueing"]``

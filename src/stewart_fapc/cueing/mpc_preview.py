@@ -16,8 +16,8 @@ Two steps, both on the comparison's drives (the tuned washout was tuned on them 
   workspace box (so on its tilt angle limit too) for which the MPC's poses on a drive use no
   more stroke than the tuned washout's poses on it (both open loop: the poses the closed loop
   is asked to follow). Bisection, as :func:`stewart_fapc.cueing.workspace.largest_fitting_scale`
-  fits a washout into the strokes; the factor returned has been run and fits (c = 0, no
-  motion, always does). The limit is the washout's, per drive: a constraint on the MPC, not a
+  fits a washout into the strokes; the factor returned has been run and fits (or is 0, no
+  motion, when no factor tried fits). The limit is the washout's, per drive: a constraint on the MPC, not a
   fit of its cues. A smaller box is assumed never to need more stroke (checked only at the
   factors tried).
 """
