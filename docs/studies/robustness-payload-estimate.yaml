@@ -40,6 +40,10 @@ references:
   # The braking drive (scenario washout-braking: 0.3 g for 4 s from t = 1 s through the
   # classical washout), held for 60 s: the washout's return to neutral and rest.
   - {name: braking, source: washout-braking, durations: [60.0]}
+  # The fast return to neutral (scenario fast-return: a braking cue's pose, 0.15 m surge and
+  # 0.2 rad pitch, back to neutral along a quintic over 0.39 s, the live watchdog's wash-out,
+  # then at rest): a fast but feasible move, held to the point target (target: point).
+  - {name: return, source: fast-return, durations: [6.0], target: point}
 factors:
   # The payload (cockpit), kg; its moments scale with its mass (derived factor payload).
   # 0 kg: the bare platform (the 150 kg frame). The controller's nominal model stays.

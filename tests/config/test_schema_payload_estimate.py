@@ -12,6 +12,12 @@ def test_the_default_is_off_in_every_shipped_preset():
     for name in ("default", "paper", "tuned"):
         params = loader.load_preset(name).payload_estimate
         assert params.method == "none" and params.initial_mass is None
+        assert params.acceleration_scale is None
+
+
+def test_the_robust_preset_normalises_its_estimate_by_a_tenth_of_gravity():
+    params = loader.load_preset("robust").payload_estimate
+    assert (params.method, params.acceleration_scale) == ("gradient", 0.981)
 
 
 def test_a_scenario_file_turns_it_on(tmp_path):
@@ -45,6 +51,10 @@ def _on(c):
      r"control.payload_estimate.mass_bounds"),
     (lambda c: (_on(c), setattr(c.payload_estimate, "initial_mass", 3000.0)),
      r"control.payload_estimate.initial_mass: 3000.0 kg .* is outside mass_bounds"),
+    (lambda c: (_on(c), setattr(c.payload_estimate, "acceleration_scale", 0.0)),
+     r"control.payload_estimate.acceleration_scale: must be > 0"),
+    (lambda c: (_on(c), setattr(c.payload_estimate, "acceleration_scale", float("nan"))),
+     r"control.payload_estimate.acceleration_scale"),
 ])
 def test_bad_values_are_named(edit, message):
     scenario = copy.deepcopy(schema.Scenario())

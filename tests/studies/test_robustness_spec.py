@@ -47,25 +47,28 @@ def test_the_shipped_study_loads_with_the_issues_factors_and_every_scheme(shippe
     assert {robustness_spec.scheme_entry_label(s) for s in study.schemes if s.ensemble} == {
         "observer SMC + tdc", "observer SMC + tdc-literal",
         "observer SMC + fapc+rpc, preset paper"}
-    assert [(r.name, r.source, r.durations) for r in study.references] == [
-        ("sine", "scenario", []), ("hold", "hold", [10.0, 60.0, 120.0]),
-        ("braking", "washout-braking", [60.0])]
+    assert [(r.name, r.source, r.durations, r.target) for r in study.references] == [
+        ("sine", "scenario", [], "rest"), ("hold", "hold", [10.0, 60.0, 120.0], "rest"),
+        ("braking", "washout-braking", [60.0], "rest"),
+        ("return", "fast-return", [6.0], "point")]
     assert [f.field for f in study.factors] == list(ISSUE_LEVELS)
     for factor in study.factors:
         assert factor.levels == pytest.approx(ISSUE_LEVELS[factor.field]), factor.field
 
 
-def test_the_shipped_study_plans_560_runs_and_its_quick_form_260(shipped):
+def test_the_shipped_study_plans_580_runs_and_its_quick_form_280(shipped):
     study, path = shipped
     full = plan_study(study, "full", study_file=path)
     quick = plan_study(study, "quick", study_file=path)
     # OFAT: 1 + 4 + 2 + 2 + 1 + 1 + 1 = 12 points on the sine, x 14 schemes of which 3 run
     # 3 times (their ensembles): 20 runs per point and duration; the hold (10, 60, 120 s)
-    # and the braking drive (60 s) at the centre point: 4 x 20 more; the quick form keeps
-    # the hold at 10 s only.
+    # and the braking drive (60 s) and the fast return (6 s) at the centre point: 5 x 20
+    # more; the quick form keeps the hold at 10 s and the return.
     assert full.points == quick.points == 12
-    assert len(full.sweep.runs) == 12 * 20 * 2 + 4 * 20
-    assert len(quick.sweep.runs) == 12 * 20 + 20
+    assert len(full.sweep.runs) == 12 * 20 * 2 + 5 * 20
+    assert len(quick.sweep.runs) == 12 * 20 + 2 * 20
+    assert plan_study(study, "full", study_file=path).reference_targets == (
+        ("hold", "rest"), ("braking", "rest"), ("return", "point"))
     assert {r.key for r in quick.sweep.runs} <= {r.key for r in full.sweep.runs}
     assert [r.duration for r in full.sweep.runs] == sorted((r.duration for r in full.sweep.runs),
                                                            reverse=True)
@@ -130,6 +133,8 @@ def study_text(**changes) -> str:
     ({"references": [{"name": "a"}, {"name": "a", "source": "hold"}]},
      r"references\[1\].name: 'a' is listed twice"),
     ({"references": [{"name": "a", "durations": [0]}]}, r"references\[0\].durations\[0\]"),
+    ({"references": [{"name": "a", "target": "settle"}]},
+     r"references\[0\].target: one of \['rest', 'point'\], got 'settle'"),
     ({"references": [{"name": "a"}], "quick": {"references": {"b": []}}},
      r"quick.references.b: not a reference of the study"),
 ])

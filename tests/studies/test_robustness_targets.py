@@ -46,3 +46,24 @@ def test_the_targets_are_met_where_one_scheme_meets_every_limit():
     assert "| no | 1 of 2 | payload (kg) = 0 (10 s) |" in summary
     assert "| payload (kg) = 0 (10 s) | peak 5.5 | RMS 1.2 | 0 |" in \
         targets.matrix_table(result["points"], ["A", "B"])
+
+
+def test_a_reference_with_the_point_target_is_judged_like_a_point():
+    # The fast return ("point"): peak <= 5 mm, RMS <= 1 mm, chattering <= 150 N; its |e| after
+    # 1 s (the move itself) is not judged. The hold keeps the rest target.
+    rows = targets.attach_spread([
+        row("A", 2.0, 0.4, 100.0), row("B", 2.0, 0.4, 100.0),
+        row("A", 4.9, 0.6, 20.0, reference="return", duration=6.0, settled_peak=4.9),
+        row("B", 5.1, 0.6, 20.0, reference="return", duration=6.0, settled_peak=5.1),
+        row("A", 0.1, 0.1, 1.0, reference="hold", duration=10.0, settled_peak=1.5),
+        row("B", 0.1, 0.1, 1.0, reference="hold", duration=10.0, settled_peak=0.5),
+    ], ["payload"])
+    result = targets.evaluate(rows, FACTORS, ["A", "B"], "sine",
+                              reference_targets=(("hold", "rest"), ("return", "point")))
+    rest = {e["reference"]: e for e in result["rest"]}
+    assert rest["return"]["per_scheme"] == {"A": [], "B": ["peak 5.1"]}
+    assert rest["return"]["target"].startswith("peak |e| <= 5 mm")
+    assert rest["hold"]["per_scheme"] == {"A": ["e after 1 s 1.5"], "B": []}
+    # Without the pairs every other reference keeps the rest target (as before).
+    plain = {e["reference"]: e for e in targets.evaluate(rows, FACTORS, ["A", "B"], "sine")["rest"]}
+    assert plain["return"]["per_scheme"] == {"A": ["e after 1 s 4.9"], "B": ["e after 1 s 5.1"]}

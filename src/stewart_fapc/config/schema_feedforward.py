@@ -62,3 +62,6 @@ class PayloadEstimateParams:
     mass_bounds: list[float] = dataclasses.field(default_factory=lambda: [0.0, 2500.0])
     # m^(0), kg; None: feedforward_model.payload_mass.
     initial_mass: Optional[float] = None
+    # a_n, m/s^2: normalise the update by 1 + (max_i |x_d,i''| / a_n)^2, so that fast moves
+    # (whose transient residual is not payload) hardly move the estimate; None: off.
+    acceleration_scale: Optional[float] = None

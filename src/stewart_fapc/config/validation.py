@@ -240,6 +240,9 @@ def validate_payload_estimate(c: ControlParams, prefix: str = "control") -> None
     if not low <= initial <= high:
         raise ConfigError(f"{name}.initial_mass: {initial} kg (null: feedforward_model."
                           f"payload_mass) is outside mass_bounds [{float(low)}, {float(high)}] kg")
+    scale = getattr(p, "acceleration_scale", None)
+    if scale is not None:
+        _positive(scale, f"{name}.acceleration_scale")
     if p.method != "none" and c.feedforward == "none":
         raise ConfigError(f"{name}.method: {p.method!r} feeds the feedforward; it needs "
                           f"{prefix}.feedforward 'inverse-dynamics', got 'none'")

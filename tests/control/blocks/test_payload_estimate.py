@@ -55,6 +55,43 @@ def test_the_block_is_its_law_over_ticks():
         simulator.AdvanceTo(0.2)
 
 
+def test_with_the_normalisation_the_block_reads_the_desired_acceleration():
+    law = PayloadEstimator(0.5, [0.0, 2000.0], 500.0, 0.01, acceleration_scale=1.0)
+    dut = PayloadEstimatorBlock(law, 500.0)
+    assert [dut.get_input_port(i).get_name() for i in range(4)] == [
+        "control_force", "nominal_feedforward_force", "payload_regressor",
+        "desired_acceleration"]
+    simulator = Simulator(dut)
+    context = simulator.get_mutable_context()
+    accel = np.array([0.5, -3.0, 1.0, 0.0, 2.0, 0.0])  # m_s^2 = 1 + 3^2 = 10
+    for name, value in (("control_force", U), ("nominal_feedforward_force", NOMINAL),
+                        ("payload_regressor", PHI), ("desired_acceleration", accel)):
+        dut.GetInputPort(name).FixValue(context, value)
+    simulator.AdvanceTo(0.005)  # the update at t = 0
+    expected = law.step(500.0, U, NOMINAL, PHI, desired_acceleration=accel).payload_mass
+    assert dut.GetOutputPort("payload_estimate").Eval(context)[0] == expected
+    # By hand: 400 kg seen, h / tau = 0.02, divided by 10: +0.8 kg.
+    assert expected == pytest.approx(500.8, rel=1e-12)
+
+
+def test_the_adaptive_feedforward_passes_the_references_acceleration():
+    scenario = robust_arc(payload=500.0)
+    trajectory = trajectories.make_reference(scenario)
+    payload = PayloadAdaptiveFeedforward(trajectory, 0.01, 1.0, scenario)
+    assert payload.law.acceleration_scale == 0.981
+    t = 0.5
+    _, _, accel = trajectory(t)
+    np.testing.assert_allclose(payload.desired_acceleration(t), accel, rtol=0, atol=1e-12)
+    u = payload.force(500.0, t) + 50.0 * payload.regressor(t)
+    assert payload.payload_step(500.0, t, u, payload.force(500.0, t)) == pytest.approx(
+        payload.law.step(500.0, u, payload.force(500.0, t), payload.regressor(t),
+                         desired_acceleration=accel).payload_mass, rel=1e-14)
+    plain = copy.deepcopy(scenario)
+    plain.control.payload_estimate.acceleration_scale = None
+    unnormalised = PayloadAdaptiveFeedforward(trajectory, 0.01, 1.0, plain)
+    assert unnormalised.accelerations is None and unnormalised.desired_acceleration(t) is None
+
+
 def robust_arc(payload=1000.0, engine="mujoco"):
     """The scenario robust (ARC, preset robust: feedforward, predictor, payload estimate with
     tau = 10 / k1 = 0.19 s) at the robustness study's payload point."""

@@ -124,3 +124,69 @@ def test_the_regressor_is_exact_the_feedforward_being_affine_in_the_payload():
 def test_the_regressor_needs_two_masses():
     with pytest.raises(ValueError, match="the two payload masses must differ"):
         payload_regressor(np.zeros(6), np.ones(6), 500.0, 500.0)
+
+
+def normalised(scale=1.0, tau=0.5):
+    return PayloadEstimator(tau, (0.0, 2000.0), 500.0, 0.01, acceleration_scale=scale)
+
+
+def test_the_acceleration_normalisation_by_hand():
+    # The step of test_one_step_by_hand (10 kg seen, h / tau = 0.02: +0.2 kg) with a_n = 2 m/s^2
+    # and max |x_d''| = 6 m/s^2 (leg 4; the sign does not matter): m_s^2 = 1 + (6 / 2)^2 = 10,
+    # so +0.02 kg. At rest (x_d'' = 0) the plain step, +0.2 kg, bit for bit.
+    phi = np.array([1.0, 2.0, 0.0, 0.0, 0.0, 0.0])
+    ff = np.array([100.0, 200.0, 300.0, 0.0, 0.0, 0.0])
+    u = ff + np.array([30.0, 10.0, 5.0, 0.0, 0.0, 0.0])
+    accel = np.array([1.0, -2.0, 0.5, -6.0, 3.0, 0.0])
+    dut = normalised(scale=2.0)
+    assert dut.normalisation(accel) == 10.0
+    step = dut.step(700.0, u, ff, phi, desired_acceleration=accel)
+    assert step.correction == pytest.approx(1.0, rel=1e-15)
+    assert step.payload_mass == pytest.approx(700.02, rel=1e-15)
+    assert dut.step(700.0, u, ff, phi, desired_acceleration=np.zeros(6)) == \
+        law(tau=0.5).step(700.0, u, ff, phi)
+
+
+def test_without_a_scale_the_acceleration_is_ignored():
+    # acceleration_scale None (the default) is the plain normalised gradient whatever x_d''.
+    phi, ff = np.linspace(1.0, 2.0, 6), np.full(6, 1000.0)
+    u = ff + 50.0 * phi
+    plain = law(tau=0.5)
+    assert plain.acceleration_scale is None and plain.normalisation() == 1.0
+    assert plain.step(600.0, u, ff, phi, desired_acceleration=np.full(6, 50.0)) == \
+        plain.step(600.0, u, ff, phi)
+
+
+def test_a_fast_transient_residual_hardly_moves_the_normalised_estimate():
+    # A residual along phi that is not payload and comes with the move's acceleration (the
+    # loop's transient: 100 kg seen each tick for 20 ticks at 5 m/s^2): the plain law moves
+    # m^ by h/tau * 20 * 100 = 0.02 * 2000 = 40 kg; with a_n = 1 m/s^2 (m_s^2 = 1 + 25 = 26)
+    # by 40 / 26 = 1.54 kg.
+    phi, nominal = np.linspace(1.0, 3.0, 6), np.full(6, 3000.0)
+    accel = np.full(6, 5.0)
+    plain, robust = law(tau=0.5), normalised(scale=1.0)
+    masses = {}
+    for name, dut in (("plain", plain), ("normalised", robust)):
+        mass = 500.0
+        for _ in range(20):
+            ff = dut.feedforward(mass, nominal, phi)
+            mass = dut.step(mass, ff + 100.0 * phi, ff, phi,
+                            desired_acceleration=accel).payload_mass
+        masses[name] = mass
+    assert masses["plain"] == pytest.approx(540.0, rel=1e-12)
+    assert masses["normalised"] == pytest.approx(500.0 + 40.0 / 26.0, rel=1e-12)
+
+
+def test_the_normalisation_needs_the_acceleration_and_names_a_bad_one():
+    dut, phi = normalised(), np.ones(6)
+    with pytest.raises(ValueError, match="acceleration_scale is set, so each step needs the "
+                                         "desired acceleration"):
+        dut.step(500.0, phi, phi, phi)
+    bad = np.zeros(6)
+    bad[2] = np.nan
+    with pytest.raises(ValueError, match=r"desired acceleration \(actuator 3\) is not finite "
+                                         r"at t = 1.5 s"):
+        dut.step(500.0, phi, phi, phi, where="at t = 1.5 s", desired_acceleration=bad)
+    for scale in (0.0, -1.0, np.inf):
+        with pytest.raises(ValueError, match="payload_estimate.acceleration_scale"):
+            normalised(scale=scale)

@@ -55,8 +55,14 @@ class PayloadAdaptiveFeedforward:
         self.regressors = payload_regressor(self.nominal.forces, heavier.forces, nominal_mass,
                                             nominal_mass + REGRESSOR_DELTA)
         self._heavier, self.period = heavier, float(period)
+        scale = getattr(params, "acceleration_scale", None)
         self.law = PayloadEstimator(params.time_constant, params.mass_bounds, nominal_mass,
-                                    period)
+                                    period, acceleration_scale=scale)
+        # x_d'' (m/s^2 per leg) on the same ticks, for the acceleration normalisation.
+        self.accelerations = None
+        if scale is not None:
+            self.accelerations = np.asarray(trajectory(self.nominal.times, check=False)[2],
+                                            dtype=float)
         initial = nominal_mass if params.initial_mass is None else params.initial_mass
         self.initial_payload = self.law.check_initial(initial)
 
@@ -72,10 +78,21 @@ class PayloadAdaptiveFeedforward:
         """u_ff(m^) at the tick of t, N per leg."""
         return self.law.feedforward(payload_mass, self.nominal(t), self.regressor(t))
 
+    def desired_acceleration(self, t):
+        """x_d'' at the tick nearest to t (m/s^2 per leg); None without the normalisation."""
+        if self.accelerations is None:
+            return None
+        k = int(round(float(t) / self.period))
+        if 0 <= k < len(self.accelerations):
+            return self.accelerations[k]
+        _, _, acceleration = self.nominal.trajectory(float(k * self.period), check=False)
+        return np.asarray(acceleration, dtype=float)
+
     def payload_step(self, payload_mass: float, t, control_force, feedforward_force) -> float:
         """m^[k+1], kg, from m^[k], u[k] and the u_ff(m^[k]) used at the tick of t."""
         return self.law.step(payload_mass, control_force, feedforward_force, self.regressor(t),
-                             where=f"at t = {float(t):.6g} s").payload_mass
+                             where=f"at t = {float(t):.6g} s",
+                             desired_acceleration=self.desired_acceleration(t)).payload_mass
 
 
 class PayloadEstimatorBlock(LeafSystem):
@@ -85,6 +102,8 @@ class PayloadEstimatorBlock(LeafSystem):
         input  ``control_force``: u[k], N.
         input  ``nominal_feedforward_force``: u_ff(m_n), N.
         input  ``payload_regressor``: phi, N/kg.
+        input  ``desired_acceleration``: x_d'', m/s^2 (only when the law has an
+            ``acceleration_scale``).
         output ``payload_estimate`` (1): m^[k], kg (state).
         output ``feedforward_force``: u_ff(m^[k]) = u_ff(m_n) + (m^ - m_n) phi, N.
 
@@ -99,7 +118,9 @@ class PayloadEstimatorBlock(LeafSystem):
         self.law = law
         self._state = self.DeclareDiscreteState([law.check_initial(initial_mass)])
         self._inputs = {name: self.DeclareVectorInputPort(name=name, size=6) for name in
-                        ("control_force", "nominal_feedforward_force", "payload_regressor")}
+                        ("control_force", "nominal_feedforward_force", "payload_regressor")
+                        + (("desired_acceleration",) if law.acceleration_scale is not None
+                           else ())}
         self.DeclareStateOutputPort("payload_estimate", self._state)
         self.DeclareVectorOutputPort(name="feedforward_force", size=6, calc=self._calc_force,
                                      prerequisites_of_calc={self.xd_ticket(),
@@ -124,7 +145,10 @@ class PayloadEstimatorBlock(LeafSystem):
                                    self._inputs["control_force"].Eval(context),
                                    self._force(context),
                                    self._inputs["payload_regressor"].Eval(context),
-                                   where=f"at t = {context.get_time():.6g} s")
+                                   where=f"at t = {context.get_time():.6g} s",
+                                   desired_acceleration=(
+                                       self._inputs["desired_acceleration"].Eval(context)
+                                       if "desired_acceleration" in self._inputs else None))
         except ValueError as error:
             raise RuntimeError(f"{self.get_name()}: {error}") from error
         discrete_state.set_value(self._state, [result.payload_mass])

@@ -29,6 +29,21 @@ it, whatever r is); r of a saturated or diverging loop cannot push it past the b
 Any gravity error of the nominal model (e.g. every mass of the model scaled) lies
 largely along phi too, so m^ then converges to the payload *as seen by the model*,
 which is why the bounds reach past the physical payload range.
+
+**Acceleration normalisation** (``acceleration_scale`` a_n, m/s^2; None: off, the law
+above bit for bit). r is also the feedback's answer to the loop's own transient (its
+tracking lag, the delay, the ringing), a modelling error that is not along the payload
+and grows with the reference's acceleration: on a 0.39 s return to neutral (5.4 m/s^2
+per leg) it moved m^ from 500 to 579 kg with the true payload at 500 kg
+(docs/payload_estimate.md). Normalising the update by m_s^2 = 1 + n_s^2, n_s =
+max_i |x_d,i''| / a_n, bounds the modelling error's effect on the estimate (the
+normalising signal of the robust adaptive laws, Ioannou & Sun 1996, ch. 8)::
+
+    m^[k+1] = clip(m^[k] + (h / tau) phi^T r / (phi^T phi (1 + (max_i |x_d,i''| / a_n)^2)),
+                   m_min, m_max)
+
+so the estimate learns at its full rate where the reference is quasi-static (there phi is
+the payload's weight, whose error persists) and hardly at all during fast moves.
 """
 
 from __future__ import annotations
@@ -60,10 +75,12 @@ class PayloadEstimator:
         nominal_mass: m_n, the payload of the feedforward's table, kg.
         period: h, s.
         regressor_floor: phi^T phi below this (N/kg)^2 holds the estimate (no direction).
+        acceleration_scale: a_n, m/s^2, of the acceleration normalisation (module
+            docstring); None: none (the plain normalised gradient).
     """
 
     def __init__(self, time_constant, mass_bounds, nominal_mass, period,
-                 regressor_floor: float = 1e-9):
+                 regressor_floor: float = 1e-9, acceleration_scale: float | None = None):
         self.period = positive_scalar(period, "period")
         self.time_constant = positive_scalar(time_constant, "payload_estimate.time_constant")
         if self.period > self.time_constant:
@@ -79,6 +96,22 @@ class PayloadEstimator:
                                             allow_zero=True)
         self.gain = self.period / self.time_constant
         self.floor = positive_scalar(regressor_floor, "regressor_floor")
+        self.acceleration_scale = None if acceleration_scale is None else positive_scalar(
+            acceleration_scale, "payload_estimate.acceleration_scale")
+
+    def normalisation(self, desired_acceleration=None, where: str = "") -> float:
+        """m_s^2 = 1 + (max_i |x_d,i''| / a_n)^2 (1 without the normalisation), from the
+        legs' desired accelerations x_d'' (m/s^2)."""
+        if self.acceleration_scale is None:
+            return 1.0
+        if desired_acceleration is None:
+            raise ValueError("payload estimate: acceleration_scale is set, so each step needs "
+                             "the desired acceleration")
+        n_s = float(np.max(np.abs(require_finite(desired_acceleration,
+                                                 "payload estimate: desired acceleration",
+                                                 where)))
+                    ) / self.acceleration_scale
+        return 1.0 + n_s * n_s
 
     def check_initial(self, mass: float) -> float:
         """The initial estimate m^[0], kg, inside the bounds (else ``ValueError``)."""
@@ -94,8 +127,9 @@ class PayloadEstimator:
                 + (float(payload_mass) - self.nominal_mass) * np.asarray(regressor, dtype=float))
 
     def step(self, payload_mass: float, control_force, feedforward_force, regressor,
-             where: str = "") -> PayloadEstimateStep:
-        """m^[k+1] from m^[k] (kg), u[k] and u_ff(m^[k]) (N per leg), phi[k] (N/kg per leg)."""
+             where: str = "", desired_acceleration=None) -> PayloadEstimateStep:
+        """m^[k+1] from m^[k] (kg), u[k] and u_ff(m^[k]) (N per leg), phi[k] (N/kg per leg);
+        ``desired_acceleration`` x_d''[k] (m/s^2 per leg) with ``acceleration_scale``."""
         u = require_finite(control_force, "payload estimate: control force", where)
         ff = require_finite(feedforward_force, "payload estimate: feedforward force", where)
         phi = require_finite(regressor, "payload estimate: regressor", where)
@@ -104,6 +138,8 @@ class PayloadEstimator:
                              f"differ: {u.shape}, {ff.shape}, {phi.shape}")
         norm = float(phi @ phi)
         correction = float(phi @ (u - ff)) / norm if norm > self.floor else 0.0
+        if self.acceleration_scale is not None:
+            correction = correction / self.normalisation(desired_acceleration, where)
         raw = float(payload_mass) + self.gain * correction
         mass = min(max(raw, self.lower), self.upper)
         return PayloadEstimateStep(mass, correction, mass != raw)

@@ -2,7 +2,8 @@
 # (arc + none), with issue 18's inverse-dynamics feedforward (at the nominal 500 kg payload), the
 # delay predictor and the online payload estimate feeding the feedforward switched on; the estimate's
 # time constant by the design rule tau = 10 / arc.k1 (stewart_fapc.studies.tuning.schemes.
-# PAYLOAD_SEPARATION: a decade slower than the ARC's error dynamics). No field was tuned for these
+# PAYLOAD_SEPARATION: a decade slower than the ARC's error dynamics) and its update normalised by
+# the reference's acceleration (a_n = g / 10, issue 21's fast return). No field was tuned for these
 # options: the gains below are the 'arc' tuning's trial #11 as confirmed without them. With them the
 # scheme meets issue 18's targets at every point of the robustness study at 10 s and 60 s
 # (docs/payload_estimate.md, docs/robustness_payload_estimate.md); without them (the preset as
@@ -79,3 +80,7 @@ payload_estimate:  # control.laws.payload_estimate: m^ feeds u_ff (projection on
   method: gradient
   time_constant: 0.18891177919929564  # tau, s: design rule 10 / arc.k1
   mass_bounds: [0.0, 2500.0]  # kg
+  # a_n, m/s^2: the update normalised by 1 + (max |x_d''| / a_n)^2, a_n = g / 10 (design rule,
+  # not tuned: at full rate only where the regressor is the payload's weight); without it a
+  # 0.39 s return to neutral moved m^ from 500 to 579 kg (docs/payload_estimate.md).
+  acceleration_scale: 0.981

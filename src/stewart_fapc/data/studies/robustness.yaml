@@ -63,6 +63,10 @@ references:
   # The braking drive (scenario washout-braking: 0.3 g for 4 s from t = 1 s through the
   # classical washout), held for 60 s: the washout's return to neutral and rest.
   - {name: braking, source: washout-braking, durations: [60.0]}
+  # The fast return to neutral (scenario fast-return: a braking cue's pose, 0.15 m surge and
+  # 0.2 rad pitch, back to neutral along a quintic over 0.39 s, the live watchdog's wash-out,
+  # then at rest): a fast but feasible move, held to the point target (target: point).
+  - {name: return, source: fast-return, durations: [6.0], target: point}
 factors:
   # The payload (cockpit), kg; its moments scale with its mass (derived factor payload).
   # 0 kg: the bare platform (the 150 kg frame). The controller's nominal model stays.
@@ -99,7 +103,7 @@ factors:
     levels: [0, 1]
     centre: 0
     label: servo valve (0 Eq. 5, 1 servo valve)
-# --quick: the same 12 OFAT points at 10 s only, and the hold at 10 s: 260 runs.
+# --quick: the same 12 OFAT points at 10 s only, the hold at 10 s and the return (6 s): 280 runs.
 quick:
   durations: [10.0]
   # The hold at 10 s only, no braking drive (a 60 s run): the long references are the full

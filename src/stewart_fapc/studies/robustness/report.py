@@ -70,7 +70,7 @@ run of its ensemble). "ok": the scheme meets the target there; else what misses 
 
 {t.matrix_table(targets['nominal'], schemes)}
 
-### The other references: |e| <= 1 mm after the transient (t >= 1 s)
+### The other references: |e| <= 1 mm after the transient (t >= 1 s); a fast move (target: point): the point target
 
 {t.matrix_table(targets['rest'], schemes)}
 

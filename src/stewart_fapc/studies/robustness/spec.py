@@ -48,6 +48,7 @@ DURATION = "duration_s"
 # Pseudo-factors of the rows: the scheme's label, the reference's name, the ensemble offset.
 SCHEME, REFERENCE, PERTURBATION = "scheme", "reference", "perturbation_m"
 CENTRE_REFERENCE = "scenario"  # the reference name of a study without a reference factor
+REFERENCE_TARGETS = ("rest", "point")  # ReferenceChoice.target
 
 
 class RobustnessStudyError(ConfigError):
@@ -86,6 +87,11 @@ class ReferenceChoice:
     source: str = "scenario"
     # Durations of its runs, s; empty: the study's (the form's) durations.
     durations: list[float] = field(default_factory=list)
+    # Its target (studies.robustness.targets): "rest", |e| <= 1 mm for t >= 1 s (a reference
+    # that ends at rest early: the hold, the braking drive), or "point", the target of every
+    # point (peak <= 5 mm, settled RMS <= 1 mm, chattering <= 150 N: a fast move, e.g. the
+    # fast return to neutral).
+    target: str = "rest"
 
 
 @dataclass
@@ -151,6 +157,9 @@ class StudyPlan:
     # relay schemes' ensemble offsets (label -> offsets, m).
     references: tuple = (CENTRE_REFERENCE,)
     ensembles: tuple = ()  # of (label, (offsets...))
+    # Reference name -> its target ("rest" or "point", ReferenceChoice.target); the
+    # centre's is the factors' point target.
+    reference_targets: tuple = ()  # of (name, target)
 
 
 def scheme_label(controller: str, compensator: str) -> str:
@@ -289,6 +298,9 @@ def validate_study(study: RobustnessStudy) -> None:
             raise RobustnessStudyError(f"{where}.source: give scenario, hold or a scenario name")
         if reference.durations:
             _numbers(reference.durations, f"{where}.durations", positive=True)
+        if reference.target not in REFERENCE_TARGETS:
+            raise RobustnessStudyError(f"{where}.target: one of {list(REFERENCE_TARGETS)}, got "
+                                       f"{reference.target!r}")
     for name, durations in study.quick.references.items():
         if name not in names:
             raise RobustnessStudyError(f"quick.references.{name}: not a reference of the study; "
@@ -422,7 +434,8 @@ def plan_study(study: RobustnessStudy, form: str = "full", engine: str | None = 
                      points=design_points(factors, study.design), sweep=sweep,
                      references=tuple(r.name for r in references),
                      ensembles=tuple((scheme_entry_label(s), tuple(s.ensemble))
-                                     for s in study.schemes if s.ensemble))
+                                     for s in study.schemes if s.ensemble),
+                     reference_targets=tuple((r.name, r.target) for r in references[1:]))
 
 
 def _name_the_factor(message: str, study: RobustnessStudy, form: str) -> str:

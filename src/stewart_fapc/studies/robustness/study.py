@@ -345,7 +345,8 @@ def write_outputs(plan: StudyPlan, rows: list[dict], out_dir, study_file="") -> 
     main = robustness_targets.attach_spread(rows, fields)  # the ensembles' members folded in
     ranking = rank_schemes(main, schemes, plan.factors, row_durations(main, plan),
                            plan.references[0])
-    targets = robustness_targets.evaluate(main, plan.factors, schemes, plan.references[0])
+    targets = robustness_targets.evaluate(main, plan.factors, schemes, plan.references[0],
+                                          plan.reference_targets)
     paths = write_rows(plan, rows, ranking, out, study_file, targets)
     paths["figures"] = write_figures(plan, centre_rows(plan, main), out)
     paths["markdown"] = atomic_write_text(

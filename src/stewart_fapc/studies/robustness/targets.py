@@ -10,7 +10,9 @@ here, never tuned to a result):
   RMS <= 0.5 mm (and no failure), for at least one scheme;
 * **every other reference** (a hold at rest, the 120 s hold, the braking drive
   for 60 s), at the centre of every factor: max |e| for t >= 1 s
-  (``max_settled_error_mm``, after the start transient) <= 1 mm, no failure.
+  (``max_settled_error_mm``, after the start transient) <= 1 mm, no failure; a
+  reference whose ``target`` is "point" (a fast move: the fast return to neutral) is
+  held to the point target instead (the loop must track it as it tracks the sine).
 
 A scheme with an ensemble (chaotic relay runs, ``Scheme.ensemble``) meets a
 target at a point only if every member of the ensemble meets it: its numbers are
@@ -98,10 +100,12 @@ def point_name(row: dict, factors) -> str:
                      for f in factors if row[f.field] != f.centre) or "nominal point"
 
 
-def evaluate(rows: list[dict], factors, schemes, centre_reference: str) -> dict:
+def evaluate(rows: list[dict], factors, schemes, centre_reference: str,
+             reference_targets=()) -> dict:
     """Every target at every point: {"points", "nominal", "rest", "met"} (module docstring).
 
-    ``rows``: :func:`attach_spread`'s. Each entry: point, reference, duration, the
+    ``rows``: :func:`attach_spread`'s. ``reference_targets``: (name, "rest" | "point") pairs
+    of the other references (``StudyPlan.reference_targets``; absent: "rest"). Each entry: point, reference, duration, the
     target's text, per scheme the misses ([] = met), the schemes that meet it, met.
     """
     def entry(point_rows, target, kind):
@@ -130,7 +134,9 @@ def evaluate(rows: list[dict], factors, schemes, centre_reference: str) -> dict:
             if at_centre:
                 nominal.append(entry(group, NOMINAL_TARGET, "nominal"))
         elif at_centre:
-            rest.append(entry(group, REST_TARGET, "rest"))
+            target = POINT_TARGET if dict(reference_targets).get(key[0]) == "point" \
+                else REST_TARGET
+            rest.append(entry(group, target, "rest"))
     order = lambda e: (e["duration_s"], e["point"])  # noqa: E731
     result = {"points": sorted(points, key=order), "nominal": sorted(nominal, key=order),
               "rest": sorted(rest, key=lambda e: (e["reference"], e["duration_s"]))}
@@ -145,7 +151,8 @@ def summary_table(targets: dict) -> str:
                         "settled RMS <= 1 mm, chattering <= 150 N"),
              "nominal": "at the nominal point: peak <= 3 mm and settled RMS <= 0.5 mm",
              "rest": ("every other reference (hold, 120 s hold, braking drive): \\|e\\| <= 1 mm "
-                      "after the transient (t >= 1 s)")}
+                      "after the transient (t >= 1 s); a fast move (the return): the point "
+                      "target")}
     lines = ["| target | met | points met | points missed (no scheme meets it) |",
              "|---|---|---|---|"]
     for kind, text in texts.items():
