@@ -105,8 +105,9 @@ def evaluate(rows: list[dict], factors, schemes, centre_reference: str,
     """Every target at every point: {"points", "nominal", "rest", "met"} (module docstring).
 
     ``rows``: :func:`attach_spread`'s. ``reference_targets``: (name, "rest" | "point") pairs
-    of the other references (``StudyPlan.reference_targets``; absent: "rest"). Each entry: point, reference, duration, the
-    target's text, per scheme the misses ([] = met), the schemes that meet it, met.
+    of the other references (``StudyPlan.reference_targets``; absent: "rest"). Each entry:
+    point, reference, duration, the target's text, per scheme the misses ([] = met), the
+    schemes that meet it, met.
     """
     def entry(point_rows, target, kind):
         by_scheme = {row[SCHEME]: row for row in point_rows}
