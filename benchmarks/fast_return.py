@@ -12,7 +12,10 @@ largest observer estimate error |x^1 - x_m| (FAPC+RPC) and the payload estimate'
 (robust). Wall times are of a shared, loaded machine.
 
     PYTHONPATH=src python benchmarks/fast_return.py [--case surge-pitch ...] [--scheme NAME ...]
-        [--return-time 0.39 --return-time 0.6] [--engine mujoco] [--json FILE]
+        [--return-time 0.39 --return-time 0.6] [--engine mujoco] [--point NAME ...] [--json FILE]
+
+``--point``: the robustness study's point (payload, nominal scale, delay, servo valve, valve
+limit) applied to the scheme's scenario; the centre by default.
 """
 
 import argparse
@@ -30,6 +33,7 @@ from stewart_fapc.config.variants import variant_scenario
 from stewart_fapc.files import atomic_write_text, json_safe
 from stewart_fapc.loop import fast_return
 from stewart_fapc.loop.simulation import simulate
+from stewart_fapc.studies.sweeps.spec import apply_point
 
 CASES = {"surge-pitch": fast_return.FAST_RETURN_POSE,  # 0.15 m surge, 0.2 rad pitch
          "heave": (0.0, 0.0, 0.15, 0.0, 0.0, 0.0), "yaw": (0.0, 0.0, 0.0, 0.0, 0.0, 0.3)}
@@ -46,6 +50,11 @@ SCHEMES = {
     "tuned": ("default", "observer-smc", "fapc+rpc", "tuned", {}),
 }
 WINDOWS = ((0.0, 0.5), (0.5, 1.0), (1.0, 2.0), (2.0, 3.5))  # s after the return's start
+# The robustness study's points off the centre (studies.sweeps.spec.apply_point), --point.
+POINTS = {"centre": {}, "payload 0 kg": {"payload": 0.0}, "payload 1000 kg": {"payload": 1000.0},
+          "nominal x 0.5": {"nominal_scale": 0.5}, "nominal x 1.5": {"nominal_scale": 1.5},
+          "extra delay 1 tick": {"extra_delay_ticks": 1}, "servo valve": {"servo_valve": 1},
+          "valve limit 5 V": {"actuator.valve_limit": 5.0}}
 
 
 def _set(control, path, value):
@@ -65,7 +74,8 @@ def _settle_time(t, e, start, limit):
     return None if last == len(t) - 1 else float(t[last + 1] - start)
 
 
-def run(scheme: str, case: str, return_time: float, engine: str, folder: Path) -> dict:
+def run(scheme: str, case: str, return_time: float, engine: str, folder: Path,
+        point: str = "centre") -> dict:
     name, controller, compensator, preset, options = SCHEMES[scheme]
     path = folder / f"{case}-{return_time:g}.csv"
     if not path.exists():
@@ -75,6 +85,7 @@ def run(scheme: str, case: str, return_time: float, engine: str, folder: Path) -
         scenario = variant_scenario(scenario, controller, compensator, preset)
     scenario.plant.engine = engine
     scenario.reference = schema.CsvPoseReference(path=str(path), hold_last=True)
+    scenario = apply_point(scenario, POINTS[point])
     for key, value in options.items():
         _set(scenario.control, key, value)
     start = time.perf_counter()
@@ -83,6 +94,7 @@ def run(scheme: str, case: str, return_time: float, engine: str, folder: Path) -
     e = 1e3 * np.abs(np.asarray(result["tracking_error"])).max(axis=1)
     t0 = fast_return.RETURN_START
     row = {"scheme": scheme, "case": case, "return_time_s": return_time, "engine": engine,
+           "point": point,
            "status": result.status,
            **{k: result.metrics[k] for k in ("max_peak_error_mm", "mean_settled_rms_error_mm",
                                              "mean_chattering_N")},
@@ -109,6 +121,7 @@ def main(argv=None) -> int:
     parser.add_argument("--scheme", action="append", choices=list(SCHEMES))
     parser.add_argument("--return-time", type=float, action="append")
     parser.add_argument("--engine", action="append", choices=["mujoco", "drake"])
+    parser.add_argument("--point", action="append", choices=list(POINTS))
     parser.add_argument("--json", help="write the rows here")
     args = parser.parse_args(argv)
     rows = []
@@ -116,13 +129,14 @@ def main(argv=None) -> int:
         for engine in args.engine or ["mujoco"]:
             for case in args.case or list(CASES):
                 for return_time in args.return_time or [fast_return.RETURN_TIME]:
-                    for scheme in args.scheme or list(SCHEMES):
-                        row = run(scheme, case, return_time, engine, Path(folder))
-                        rows.append(row)
-                        print(json.dumps(json_safe(row)), flush=True)
-                        if args.json:
-                            atomic_write_text(args.json, json.dumps(json_safe({"rows": rows}),
-                                                                    indent=1))
+                    for point in args.point or ["centre"]:
+                        for scheme in args.scheme or list(SCHEMES):
+                            row = run(scheme, case, return_time, engine, Path(folder), point)
+                            rows.append(row)
+                            print(json.dumps(json_safe(row)), flush=True)
+                            if args.json:
+                                atomic_write_text(args.json, json.dumps(
+                                    json_safe({"rows": rows}), indent=1))
     return 0
 
 
