@@ -68,8 +68,13 @@ def test_payload_estimate_one_step_equals_the_law():
     u = np.array([3000.0, 3100.0, 2900.0, 3050.0, 2950.0, 3000.0])
     dut.GetInputPort("control_force").FixValue(context, u)
     m_n = control.feedforward_model.payload_mass
+    scale = control.payload_estimate.acceleration_scale
+    assert scale is not None  # the preset's acceleration normalisation is what is checked
     law = PayloadEstimator(control.payload_estimate.time_constant,
-                           control.payload_estimate.mass_bounds, m_n, control.period)
+                           control.payload_estimate.mass_bounds, m_n, control.period,
+                           acceleration_scale=scale)
+    legs = kinematics.leg_motion(*motion, scenario.geometry, check=False)[2]  # x_d'', m/s^2
+    assert law.normalisation(legs) > 1.0
     nominal = inverse_dynamics_forces(feedforward_model(scenario), *motion)
     phi = payload_regressor(nominal, inverse_dynamics_forces(payload_regressor_model(scenario),
                                                              *motion), m_n, m_n + REGRESSOR_DELTA)
@@ -77,7 +82,7 @@ def test_payload_estimate_one_step_equals_the_law():
     np.testing.assert_array_equal(dut.GetOutputPort("payload_estimate").Eval(context), [m_n])
     context.SetTime(H - LEAD / 2)
     updated = dut.EvalUniquePeriodicDiscreteUpdate(context)
-    expected = law.step(m_n, u, nominal, phi).payload_mass
+    expected = law.step(m_n, u, nominal, phi, desired_acceleration=legs).payload_mass
     assert updated.get_vector(0).value()[0] == expected != m_n
     context.SetDiscreteState(updated.get_vector(0).value())
     np.testing.assert_allclose(dut.GetOutputPort("feedforward_force").Eval(context),

@@ -33,6 +33,7 @@ import numpy as np
 from stewart_fapc.control.blocks.feedforward import feedforward_model
 from stewart_fapc.control.blocks.payload_estimate import REGRESSOR_DELTA, payload_regressor_model
 from stewart_fapc.control.laws.feedforward import inverse_dynamics_forces
+from stewart_fapc.platform import kinematics
 from stewart_fapc.control.laws.payload_estimate import PayloadEstimator, payload_regressor
 from stewart_fapc.systems import LeafSystem
 
@@ -67,7 +68,9 @@ class LiveFeedforward(LeafSystem):
             params = control.payload_estimate
             self.heavier = payload_regressor_model(scenario)
             nominal = float(control.feedforward_model.payload_mass)
-            self.law = PayloadEstimator(params.time_constant, params.mass_bounds, nominal, period)
+            self.law = PayloadEstimator(params.time_constant, params.mass_bounds, nominal, period,
+                                        acceleration_scale=params.acceleration_scale)
+            self.geometry = scenario.geometry
             initial = nominal if params.initial_mass is None else params.initial_mass
             self.initial_payload = self.law.check_initial(initial)
             self._force_input = self.DeclareVectorInputPort(name="control_force", size=6)
@@ -88,22 +91,24 @@ class LiveFeedforward(LeafSystem):
         q, qd, qdd = (port.Eval(context) for port in self._inputs)
         try:
             force = inverse_dynamics_forces(self.model, q, qd, qdd)
-            regressor = None
+            regressor = legs = None
             if self.law is not None:
                 regressor = payload_regressor(force, inverse_dynamics_forces(self.heavier, q, qd, qdd),
                                               self.law.nominal_mass,
                                               self.law.nominal_mass + REGRESSOR_DELTA)
+                if self.law.acceleration_scale is not None:  # x_d'' per leg, for m_s^2
+                    legs = kinematics.leg_motion(q, qd, qdd, self.geometry, check=False)[2]
         except ValueError as error:
             raise RuntimeError(f"{self.get_name()} at t = {context.get_time():.6g} s: "
                                f"{error}") from error
-        value.set_value((force, regressor))
+        value.set_value((force, regressor, legs))
 
     def payload(self, context) -> float:
         """m^ in ``context`` (this system's), kg."""
         return float(context.get_discrete_state(self._mass).value()[0])
 
     def _force(self, context) -> np.ndarray:
-        force, regressor = self.eval_cache(self._cache, context)
+        force, regressor, _ = self.eval_cache(self._cache, context)
         if self.law is None:
             return force
         return self.law.feedforward(self.payload(context), force, regressor)
@@ -117,11 +122,12 @@ class LiveFeedforward(LeafSystem):
             context.SetDiscreteState(self._mass, [self.initial_payload])
 
     def _update(self, context, discrete_state) -> None:
-        _, regressor = self.eval_cache(self._cache, context)
+        _, regressor, legs = self.eval_cache(self._cache, context)
         try:
             step = self.law.step(self.payload(context), self._force_input.Eval(context),
                                  self._force(context), regressor,
-                                 where=f"at t = {context.get_time():.6g} s")
+                                 where=f"at t = {context.get_time():.6g} s",
+                                 desired_acceleration=legs)
         except ValueError as error:
             raise RuntimeError(f"{self.get_name()}: {error}") from error
         discrete_state.set_value(self._mass, [step.payload_mass])
