@@ -5,12 +5,15 @@
   ``paper``, 7 variants, 10 s each, figures and claims; no engine cross-check),
   and the same with the ``tuned`` preset too (42 runs);
 * the full default ``stewart-fapc reproduce`` (every shipped scenario of the
-  reproduction, the Drake cross-check run);
+  reproduction, the Drake cross-check run, the sensitivity ensembles), and ``make
+  reproduce``'s command (the same with ``--animation`` and the default ``--jobs``, the cores);
 * ``stewart-fapc ablate --engine mujoco --jobs 2`` (7 x 10 s).
 
 Best of ``--repeats``; prints a table (with the CPU time, user + system, of the
 command and its worker processes: a loaded machine stretches the wall time more)
-and writes ``--json FILE``; ``--only TEXT`` runs the rows whose label contains it.
+and writes ``--json FILE`` (with the 1-minute load average before and after each run, so a
+figure taken on a shared machine can be judged); ``--only TEXT`` runs the rows whose label
+contains it.
 
     .venv/bin/python benchmarks/command_wall.py [--repeats 2] [--only TEXT] [--json FILE]
 """
@@ -37,6 +40,8 @@ COMMANDS = {
                                              "--scenario", "simulation", "--scenario",
                                              "experiment-like", "--no-cross-check"],
     "reproduce, default (all scenarios, cross-check)": ["reproduce", "--jobs", "2"],
+    # make reproduce (Makefile): the same with the animation, on every core.
+    "make reproduce (reproduce --animation)": ["reproduce", "--animation"],
     "ablate --engine mujoco --jobs 2": ["ablate", "--engine", "mujoco", "--jobs", "2"],
 }
 
@@ -52,8 +57,9 @@ def main():
     for label, command in COMMANDS.items():
         if args.only not in label:
             continue
-        walls, cpus = [], []
+        walls, cpus, loads = [], [], []
         for _ in range(args.repeats):
+            load_before = os.getloadavg()[0]
             with tempfile.TemporaryDirectory() as out:
                 before = resource.getrusage(resource.RUSAGE_CHILDREN)
                 start = time.perf_counter()
@@ -62,11 +68,13 @@ def main():
                 walls.append(time.perf_counter() - start)
                 after = resource.getrusage(resource.RUSAGE_CHILDREN)
                 cpus.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
+                loads.append([load_before, os.getloadavg()[0]])
         rows.append({"command": "stewart-fapc " + " ".join(command), "label": label,
-                     "best_wall_s": min(walls), "walls_s": walls, "cpu_s": cpus})
+                     "best_wall_s": min(walls), "walls_s": walls, "cpu_s": cpus,
+                     "load_1min_before_after": loads})
         print(f"{label:50s} {min(walls):6.1f} s wall (runs: "
               f"{', '.join(f'{w:.1f}' for w in walls)}; CPU {', '.join(f'{c:.1f}' for c in cpus)}"
-              " s)", flush=True)
+              f" s; load {', '.join(f'{a:.1f}-{b:.1f}' for a, b in loads)})", flush=True)
     if args.json:
         atomic_write_text(args.json, json.dumps({"load_average": os.getloadavg(), "rows": rows},
                                                 indent=2) + "\n")

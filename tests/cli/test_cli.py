@@ -13,6 +13,7 @@ from stewart_fapc.config import loader, schema
 from stewart_fapc.loop import metrics
 from stewart_fapc.loop.results import load_signals
 from stewart_fapc.studies import ablation
+from stewart_fapc.studies.claims import CLAIM_VARIANTS
 
 
 def run(args):
@@ -135,12 +136,15 @@ def test_reproduce_writes_claims_and_figures(tmp_path):
     held, fragile = sum(c["holds"] is True for c in column), sum(c["fragile"] for c in column)
     assert summary[-1].endswith(f"**{held} / {len(column)}**"
                                 + (f" ({fragile} fragile)" if fragile else "") + " |")
-    # The ablation table's ensemble columns: every run has a probe member.
+    # The ablation table's ensemble columns: every run of a claim variant has a probe member;
+    # a variant that no claim reads (rpc, tdc-literal) is one run, not probed.
     with open(out / "ablation.csv") as handle:
         rows = list(csv.DictReader(handle))
-    assert {row["ensemble_members"] for row in rows} <= {"2", "5"}
+    assert len(rows) == 14
     for row in rows:
-        assert row["chaotic"] in ("True", "False")
+        probed = (row["controller"], row["compensator"]) in CLAIM_VARIANTS
+        assert row["ensemble_members"] in (("2", "5") if probed else ("1",))
+        assert row["chaotic"] in (("True", "False") if probed else ("",))
         assert float(row["max_peak_error_mm_min"]) <= float(row["max_peak_error_mm"]) \
             <= float(row["max_peak_error_mm_max"])
     for figure in ("fig11_12_reference.png", "fig13_14_conventional_smc.png",

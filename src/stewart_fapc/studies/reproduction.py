@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import copy
 import json
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +24,7 @@ import numpy as np
 from stewart_fapc.config import loader
 from stewart_fapc.files import atomic_write_text, json_safe
 from stewart_fapc.config.variants import variant_scenario
-from stewart_fapc.studies import ablation, engine_check, ensemble
+from stewart_fapc.studies import ablation, engine_check, ensemble, ensemble_plan
 from stewart_fapc.studies import claims as claims_module
 from stewart_fapc.studies.claims import claims_markdown, claims_summary_markdown
 from stewart_fapc.views import plots
@@ -40,7 +41,8 @@ CROSS_CHECK = ("observer-smc", "fapc+rpc")
 def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=SCENARIOS,
               presets=PRESETS, progress: bool = True, engine: str | None = ENGINE,
               cross_check: bool = True, members: int = ensemble.MEMBERS,
-              initial_stroke_offset=None, figures: bool = True) -> dict:
+              initial_stroke_offset=None, figures: bool = True,
+              settle: float | None = ensemble_plan.SETTLED) -> dict:
     """Run everything, write figures, ``ablation.json/csv``, ``claims.md``,
     ``claims.json`` and ``claims_summary.md`` (the README's table) into ``out_dir``.
 
@@ -50,7 +52,10 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
     the first scenario and preset on the other engine and add the engine
     cross-check (:mod:`stewart_fapc.studies.engine_check`) to ``claims.md``.
     ``members``: the ensemble of a sensitive run that decides a claim
-    (:mod:`stewart_fapc.studies.ensemble`; every run has a probe member; 1: none).
+    (:mod:`stewart_fapc.studies.ensemble`; every run of a claim variant has a probe member;
+    1: none). ``settle``: a sensitive run gets the rest of its ensemble only where some
+    claim it is read by is not settled by the probes
+    (:mod:`stewart_fapc.studies.ensemble_plan`; None: every sensitive claim run).
     ``initial_stroke_offset``: (6, m) added to every run's initial strokes (a test of
     the report's sensitivity). ``figures``: write the PNG figures."""
     out = Path(out_dir)
@@ -74,34 +79,47 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
         check = copy.deepcopy(first)
         check.plant.engine = "drake" if first.plant.engine == "mujoco" else "mujoco"
         check_key = (runs[0][0], runs[0][1])
-    # Stage 1: the cross-check run (the slowest, Drake: first), every run and its probe
-    # member (members > 1).
-    probing = members > 1
+    # Stage 1: the cross-check run (the slowest, Drake: first), every run, and the probe
+    # member of each run that decides a claim (members > 1; ensemble_plan.probed).
+    probed = [i for i, r in enumerate(runs) if members > 1
+              and ensemble_plan.probed((r[2].controller, r[2].compensator))]
     tasks = [(check, True)] if check is not None else []
     tasks += [(r[2], True) for r in runs]
-    tasks += [(ensemble.member_scenario(r[2], 1), False) for r in runs] if probing else []
+    tasks += [(ensemble.member_scenario(runs[i][2], 1), False) for i in probed]
     outputs = ensemble.run_tasks(tasks, jobs=jobs, progress=progress)
     check_result = outputs.pop(0)[2] if check is not None else None
     nominal, probes = outputs[:len(runs)], outputs[len(runs):]
-    member_figures = [[o[1]] + ([p[1]] if probing else []) for o, p in
-                      zip(nominal, probes or nominal)]
-    # Stage 2: the rest of the ensemble of each sensitive run that decides a claim.
-    deciding = [(r[2].controller, r[2].compensator) in claims_module.CLAIM_VARIANTS for r in runs]
-    chaotic = [probing and ensemble.sensitive(f[0], f[1]) for f in member_figures]
-    extra = [(i, m) for i in range(len(runs)) if chaotic[i] and deciding[i]
-             for m in range(2, members)]
-    more = ensemble.run_tasks([(ensemble.member_scenario(runs[i][2], m), False) for i, m in extra],
+    member_figures = [[o[1]] for o in nominal]
+    for i, probe in zip(probed, probes):
+        member_figures[i].append(probe[1])
+    # chaotic: the probe moved the run's figures (None: not probed).
+    chaotic = [ensemble.sensitive(*f) if len(f) > 1 else None for f in member_figures]
+    # Stage 2: the rest of the ensemble of each sensitive run that a claim not settled by
+    # the probes reads (ensemble_plan.unsettled_variants).
+    full = _full_ensembles(runs, member_figures, chaotic, settle) if members > 2 else []
+    extra = [(i, m) for i in full for m in range(2, members)]
+    grouped = {}
+    for (scenario_name, preset, scenario), output in zip(runs, nominal):
+        grouped.setdefault((scenario_name, preset), {})[
+            (scenario.controller, scenario.compensator)] = output[2]
+    # The figures (the nominal runs only, the main process) are drawn while the workers run
+    # stage 2 (a serial phase less: the figures are ~10 % of the CPU time).
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        stage_2 = pool.submit(ensemble.run_tasks, [(ensemble.member_scenario(runs[i][2], m), False)
+                                                   for i, m in extra],
                               jobs=jobs, progress=progress, desc="ensemble")
+        if figures:
+            _figures(grouped, out)
+        more = stage_2.result()
     for (i, _), output in zip(extra, more):
         member_figures[i].append(output[1])
     rows = [o[0] for o in nominal]
-    grouped, ensembles = {}, {}
-    for (scenario_name, preset, scenario), row, output, figs, sensitive in zip(
-            runs, rows, nominal, member_figures, chaotic):
+    ensembles = {}
+    for (scenario_name, preset, scenario), row, figs, sensitive in zip(
+            runs, rows, member_figures, chaotic):
         row["scenario"] = scenario_name
-        _spread_columns(row, figs, sensitive, probing)
+        _spread_columns(row, figs, sensitive)
         key, variant = (scenario_name, preset), (scenario.controller, scenario.compensator)
-        grouped.setdefault(key, {})[variant] = output[2]
         if variant in claims_module.CLAIM_VARIANTS:
             ensembles.setdefault(key, {})[variant] = figs
     all_claims = {key: ensemble.column_claims(value) for key, value in ensembles.items()}
@@ -109,8 +127,10 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
     report = {f"{s}/{p}": [c.as_dict() for c in v] for (s, p), v in all_claims.items()}
     report["ensemble"] = {"members": members, "stroke_offset_m": ensemble.STROKE_OFFSET,
                           "sensitive_tolerance": ensemble.SENSITIVE,
-                          "chaotic_runs": [f"{r[0]}/{r[1]}/{r[2].controller}/{r[2].compensator}"
-                                           for r, c in zip(runs, chaotic) if c]}
+                          "settle_factor": settle,
+                          "probed_variants": [list(v) for v in claims_module.CLAIM_VARIANTS],
+                          "chaotic_runs": [_run_name(r) for r, c in zip(runs, chaotic) if c],
+                          "full_ensembles": [_run_name(runs[i]) for i in full]}
     if check_result is not None:
         result = grouped[check_key][CROSS_CHECK]
         check_rows = engine_check.cross_check(result, check_result)
@@ -122,8 +142,6 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
     atomic_write_text(out / "claims_summary.md", claims_summary_markdown(all_claims))
     atomic_write_text(out / "claims.json", json.dumps(json_safe(report), indent=2) + "\n")
     ablation.write_table(rows, out, extra_keys=("scenario",), spread_keys=SPREAD_KEYS)
-    if figures:
-        _figures(grouped, out)
     return {"claims": all_claims, "rows": rows}
 
 
@@ -134,9 +152,34 @@ SPREAD_KEYS = ("ensemble_members", "chaotic") + tuple(
     f"{key}_{end}" for key in SPREAD_FIGURES for end in ("min", "max"))
 
 
-def _spread_columns(row: dict, figs: list, sensitive: bool, probing: bool) -> None:
+def _run_name(run) -> str:
+    return f"{run[0]}/{run[1]}/{run[2].controller}/{run[2].compensator}"
+
+
+def _full_ensembles(runs: list, member_figures: list, chaotic: list, settle) -> list:
+    """Indices of the runs that get members 2 .. n-1: per (scenario, preset), the claim
+    variants of ensemble_plan.unsettled_variants (sensitive, read by an unsettled claim)."""
+    columns = {}
+    for i, (scenario_name, preset, scenario) in enumerate(runs):
+        if len(member_figures[i]) > 1:
+            columns.setdefault((scenario_name, preset), {})[
+                (scenario.controller, scenario.compensator)] = i
+    full = []
+    for indices in columns.values():
+        if set(indices) != set(claims_module.CLAIM_VARIANTS):
+            raise ValueError(f"the claim variants' runs are incomplete: {sorted(indices)}")
+        picked = ensemble_plan.unsettled_variants(
+            {v: member_figures[i][0] for v, i in indices.items()},
+            {v: member_figures[i][1] for v, i in indices.items()},
+            {v: chaotic[i] for v, i in indices.items()}, settle)
+        full += [i for v, i in indices.items() if v in picked]
+    return sorted(full)
+
+
+def _spread_columns(row: dict, figs: list, sensitive: bool | None) -> None:
+    """``sensitive``: the probe moved the run (None: no probe, ``chaotic`` left empty)."""
     row["ensemble_members"] = len(figs)
-    row["chaotic"] = sensitive if probing else None
+    row["chaotic"] = sensitive
     for key in SPREAD_FIGURES:
         values = [f[key] for f in figs if np.isfinite(f[key])]
         row[f"{key}_min"] = min(values) if values else None
