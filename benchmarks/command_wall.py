@@ -16,6 +16,7 @@ figure taken on a shared machine can be judged); ``--only TEXT`` runs the rows w
 contains it.
 
     .venv/bin/python benchmarks/command_wall.py [--repeats 2] [--only TEXT] [--json FILE]
+        [--keep DIR]
 """
 
 import argparse
@@ -51,6 +52,8 @@ def main():
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--json", help="write the figures as JSON to this file")
     parser.add_argument("--only", default="", help="run only the rows whose label contains this")
+    parser.add_argument("--keep", help="write the (last) outputs of each row into this folder "
+                                       "(a subfolder per row) instead of a temporary one")
     args = parser.parse_args()
     executable = Path(sys.executable).with_name("stewart-fapc")
     rows = []
@@ -61,6 +64,8 @@ def main():
         for _ in range(args.repeats):
             load_before = os.getloadavg()[0]
             with tempfile.TemporaryDirectory() as out:
+                if args.keep:
+                    out = str(Path(args.keep) / label.replace(" ", "_").replace("/", "_"))
                 before = resource.getrusage(resource.RUSAGE_CHILDREN)
                 start = time.perf_counter()
                 subprocess.run([str(executable), *command, "--out", out], check=True,

@@ -108,6 +108,33 @@ def test_reproduce_animates_the_proposed_scheme(tmp_path, monkeypatch):
     assert [c for c in commands((out / "animation.html").read_text()) if b"set_animation" in c]
 
 
+def test_the_reproduction_animates_its_own_run(tmp_path, monkeypatch):
+    """reproduce(animation=path) replays its proposed-scheme run of the first scenario and
+    preset (drawn with the figures, while the ensemble runs): no second simulation."""
+    from stewart_fapc.studies import reproduction
+
+    def no_second_run(*args, **kwargs):
+        raise AssertionError("the animation re-simulated the run")
+
+    monkeypatch.setattr(animation, "write_animation_html", no_second_run)
+    monkeypatch.setattr(animation, "record_run", no_second_run)
+    replayed = []
+    replay = animation.replay
+    monkeypatch.setattr(animation, "replay", lambda result, *a, **k: (
+        replayed.append(result), replay(result, *a, **k))[1])
+    path = tmp_path / "animation.html"
+    summary = reproduction.reproduce(tmp_path, duration=0.2, jobs=1, scenarios=("simulation",),
+                                     presets=("paper", "default"), progress=False,
+                                     cross_check=False, members=1, figures=False,
+                                     animation=path)
+    assert summary["animation"] == path
+    [result] = replayed
+    assert (result.scenario.controller, result.scenario.compensator,
+            result.scenario.preset) == ("observer-smc", "fapc+rpc", "paper")
+    assert result.times("control_force")[-1] < 0.2 + 1e-9
+    assert [c for c in commands(path.read_text()) if b"set_animation" in c]
+
+
 def test_record_run_on_a_given_meshcat_publishes_one_fresh_recording():
     meshcat = animation.start_meshcat()
     result, same = animation.record_run(loader.load_scenario(), 0.1, meshcat, camera=None)

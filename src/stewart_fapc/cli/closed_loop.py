@@ -162,10 +162,11 @@ def reproduce_command(out_dir, duration, jobs, scenarios, presets, animation, en
         summary = reproduction.reproduce(
             out_dir, duration=duration, jobs=jobs or os.cpu_count() or 1,
             scenarios=scenarios, presets=presets or reproduction.PRESETS,
-            engine=engine or reproduction.ENGINE, cross_check=not no_cross_check, members=members)
+            engine=engine or reproduction.ENGINE, cross_check=not no_cross_check, members=members,
+            animation=os.path.join(out_dir, "animation.html") if animation else None)
     except schema.ConfigError as error:
         fail(error)
-    if animation:
+    if animation and summary.get("animation") is None:  # (drawn by reproduce from its own run)
         from stewart_fapc.loop import trajectories
         from stewart_fapc.loop.simulation import SimulationError
         from stewart_fapc.platform import kinematics
@@ -181,6 +182,7 @@ def reproduce_command(out_dir, duration, jobs, scenarios, presets, animation, en
         except (schema.ConfigError, kinematics.KinematicsError, trajectories.ReferenceError,
                 SimulationError) as error:
             fail(error)
+    if animation:
         click.echo(f"wrote {os.path.join(out_dir, 'animation.html')}")
     for (scenario, preset), claims in summary["claims"].items():
         held, fragile = sum(c.holds is True for c in claims), sum(c.fragile for c in claims)

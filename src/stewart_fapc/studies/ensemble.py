@@ -12,8 +12,9 @@ initial strokes offset by ``STROKE_OFFSET`` (1e-9 m) in a fixed sign pattern
 (:func:`member_offset`; ``Scenario.initial_stroke_offset``). A smooth run moves
 by about that much (relative change ~1e-7 of its figures); a relay run lands on
 another trajectory. To keep the reproduction fast (README "Speed"), every run
-gets one probe member first (:func:`sensitive` compares the two runs' figures)
-and only the sensitive runs that decide a claim get the rest of the ensemble.
+that decides a claim gets one probe member first (:func:`sensitive` compares the two
+runs' figures) and only the sensitive ones get the rest of the ensemble
+(:mod:`stewart_fapc.studies.ensemble_plan`: which runs).
 
 :func:`combine` turns the per-member claims into one verdict per claim, with
 every figure's values over the members (:class:`~stewart_fapc.studies.claims.Figure`).

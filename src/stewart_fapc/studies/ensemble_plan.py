@@ -8,10 +8,11 @@ claim"):
    :data:`~stewart_fapc.studies.claims.CLAIM_VARIANTS`) is a single run: no probe member,
    ``ablation.csv`` leaves its ``chaotic`` empty (not probed). Every run of a claim
    variant gets its probe (member 1), as before.
-2. **The rest of the ensemble** (members 2 .. n-1) goes to a sensitive run
-   (:func:`~stewart_fapc.studies.ensemble.sensitive`) that some claim of its column reads
-   (:func:`reads`) and is not yet :func:`settled` by. With the nominal run and the probe of
-   every claim variant, each claim has two margins
+2. **The rest of the ensemble** (members 2 .. n-1) goes to every sensitive run
+   (:func:`~stewart_fapc.studies.ensemble.sensitive`) of a claim variant (the default,
+   ``reproduce(settle=None)``), or, with ``settle=SETTLED``, only to a sensitive run that
+   some claim of its column reads (:func:`reads`) and is not yet :func:`settled` by. With
+   the nominal run and the probe of every claim variant, each claim has two margins
    (:func:`~stewart_fapc.studies.claims.margin`); a claim is settled when both are finite,
    of one sign, and the smaller exceeds :data:`SETTLED` times their difference: the probe
    moved it by less than 1 % of its distance to the criterion, so no member within a few
@@ -25,10 +26,20 @@ claim"):
    now and then (relative change 1e-5 to 1e-3) settles the claims that are far from
    their criteria.
 
-Why 100: for a scatter like a normal one, the range of 5 members exceeds 100 times the
-difference of two of them with a probability of about 1 % (that difference is
-half-normal, P(|d| < r / 100) ≈ 0.8 r / (100 sqrt 2) σ for the range r ≈ 2.3 σ), and a
-verdict flips only when, beyond that, the claim's margin lies inside the range.
+Measured on the full reproduction (``settle=SETTLED`` against the full ensembles): the
+same verdict for all 144 claims and a byte-identical ``claims_summary.md``, with 25 of the
+35 sensitive claim runs ensembled (75 member runs instead of 105). It is not the default
+because ``claims.md`` prints a figure that the whole ensemble spreads at its printed digits
+(e.g. the conventional SMC's chattering on ``experiment-like`` / ``default``, 110-120 N over
+5 members) as one value when only the nominal run and a probe that landed close to it are
+there (116 N): a single number that another machine does not reproduce, which the issue's
+report must not print (13 of the 144 claims.md cells in that run; one more kept its
+spread but narrower).
+
+Why 100: for a scatter like a normal one (σ), the difference d of two members is normal
+with σ √2, so the range of 5 members (r ≈ 2.3 σ) exceeds 100 |d| with a probability of
+about 0.56 r / (100 σ) ≈ 1.3 %; a verdict flips only when, beyond that, the claim's
+margin lies inside the range.
 ``settle=None`` (:func:`~stewart_fapc.studies.reproduction.reproduce`) gives every
 sensitive claim run the full ensemble.
 """

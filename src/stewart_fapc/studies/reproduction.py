@@ -42,7 +42,7 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
               presets=PRESETS, progress: bool = True, engine: str | None = ENGINE,
               cross_check: bool = True, members: int = ensemble.MEMBERS,
               initial_stroke_offset=None, figures: bool = True,
-              settle: float | None = ensemble_plan.SETTLED) -> dict:
+              settle: float | None = None, animation=None) -> dict:
     """Run everything, write figures, ``ablation.json/csv``, ``claims.md``,
     ``claims.json`` and ``claims_summary.md`` (the README's table) into ``out_dir``.
 
@@ -53,9 +53,15 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
     cross-check (:mod:`stewart_fapc.studies.engine_check`) to ``claims.md``.
     ``members``: the ensemble of a sensitive run that decides a claim
     (:mod:`stewart_fapc.studies.ensemble`; every run of a claim variant has a probe member;
-    1: none). ``settle``: a sensitive run gets the rest of its ensemble only where some
-    claim it is read by is not settled by the probes
-    (:mod:`stewart_fapc.studies.ensemble_plan`; None: every sensitive claim run).
+    1: none). ``settle`` (default None: every sensitive run of a claim variant gets its
+    whole ensemble): a factor (:data:`~stewart_fapc.studies.ensemble_plan.SETTLED`) gives
+    the rest of the ensemble only to the sensitive runs read by a claim that the probes
+    leave unsettled (:mod:`stewart_fapc.studies.ensemble_plan`; the same verdicts, measured,
+    but claims.md then prints some figures of sensitive runs from two members).
+    ``animation``: a path to write the offline 3D animation of the proposed scheme
+    (observer SMC + FAPC+RPC) of the first scenario and preset to, from this run
+    (:func:`stewart_fapc.views.animation.replay`), drawn with the figures; returned as
+    ``"animation"`` (None without).
     ``initial_stroke_offset``: (6, m) added to every run's initial strokes (a test of
     the report's sensitivity). ``figures``: write the PNG figures."""
     out = Path(out_dir)
@@ -110,6 +116,9 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
                               jobs=jobs, progress=progress, desc="ensemble")
         if figures:
             _figures(grouped, out)
+        if animation is not None:
+            proposed = grouped[(runs[0][0], runs[0][1])][("observer-smc", "fapc+rpc")]
+            animation = _animation(proposed, animation)
         more = stage_2.result()
     for (i, _), output in zip(extra, more):
         member_figures[i].append(output[1])
@@ -142,7 +151,7 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
     atomic_write_text(out / "claims_summary.md", claims_summary_markdown(all_claims))
     atomic_write_text(out / "claims.json", json.dumps(json_safe(report), indent=2) + "\n")
     ablation.write_table(rows, out, extra_keys=("scenario",), spread_keys=SPREAD_KEYS)
-    return {"claims": all_claims, "rows": rows}
+    return {"claims": all_claims, "rows": rows, "animation": animation}
 
 
 # The ablation table's spread columns: the ensemble's size, whether the run is chaotic
@@ -184,6 +193,15 @@ def _spread_columns(row: dict, figs: list, sensitive: bool | None) -> None:
         values = [f[key] for f in figs if np.isfinite(f[key])]
         row[f"{key}_min"] = min(values) if values else None
         row[f"{key}_max"] = max(values) if values else None
+
+
+def _animation(result, path) -> Path:
+    """The run's offline 3D animation (views.animation: replay, save_html) at ``path``."""
+    from stewart_fapc.views.animation import replay, save_html, start_meshcat
+
+    meshcat = start_meshcat()
+    replay(result, meshcat)
+    return save_html(meshcat, path)
 
 
 def _figures(grouped: dict, out: Path) -> None:
