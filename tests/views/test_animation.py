@@ -110,7 +110,7 @@ def test_reproduce_animates_the_proposed_scheme(tmp_path, monkeypatch):
 
 def test_the_reproduction_animates_its_own_run(tmp_path, monkeypatch):
     """reproduce(animation=path) replays its proposed-scheme run of the first scenario and
-    preset (drawn with the figures, while the ensemble runs): no second simulation."""
+    preset: no second simulation."""
     from stewart_fapc.studies import reproduction
 
     def no_second_run(*args, **kwargs):

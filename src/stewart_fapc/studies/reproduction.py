@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import copy
 import json
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -60,7 +59,7 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
     but claims.md then prints some figures of sensitive runs from two members).
     ``animation``: a path to write the offline 3D animation of the proposed scheme
     (observer SMC + FAPC+RPC) of the first scenario and preset to, from this run
-    (:func:`stewart_fapc.views.animation.replay`), drawn with the figures; returned as
+    (:func:`stewart_fapc.views.animation.replay`: no second simulation); returned as
     ``"animation"`` (None without).
     ``initial_stroke_offset``: (6, m) added to every run's initial strokes (a test of
     the report's sensitivity). ``figures``: write the PNG figures."""
@@ -100,26 +99,16 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
         member_figures[i].append(probe[1])
     # chaotic: the probe moved the run's figures (None: not probed).
     chaotic = [ensemble.sensitive(*f) if len(f) > 1 else None for f in member_figures]
-    # Stage 2: the rest of the ensemble of each sensitive run that a claim not settled by
-    # the probes reads (ensemble_plan.unsettled_variants).
+    # Stage 2: the rest of the ensemble of each sensitive probed run (with ``settle``: of
+    # those that a claim the probes leave unsettled reads, ensemble_plan.unsettled_variants).
     full = _full_ensembles(runs, member_figures, chaotic, settle) if members > 2 else []
     extra = [(i, m) for i in full for m in range(2, members)]
     grouped = {}
     for (scenario_name, preset, scenario), output in zip(runs, nominal):
         grouped.setdefault((scenario_name, preset), {})[
             (scenario.controller, scenario.compensator)] = output[2]
-    # The figures (the nominal runs only, the main process) are drawn while the workers run
-    # stage 2 (a serial phase less: the figures are ~10 % of the CPU time).
-    with ThreadPoolExecutor(max_workers=1) as pool:
-        stage_2 = pool.submit(ensemble.run_tasks, [(ensemble.member_scenario(runs[i][2], m), False)
-                                                   for i, m in extra],
+    more = ensemble.run_tasks([(ensemble.member_scenario(runs[i][2], m), False) for i, m in extra],
                               jobs=jobs, progress=progress, desc="ensemble")
-        if figures:
-            _figures(grouped, out)
-        if animation is not None:
-            proposed = grouped[(runs[0][0], runs[0][1])][("observer-smc", "fapc+rpc")]
-            animation = _animation(proposed, animation)
-        more = stage_2.result()
     for (i, _), output in zip(extra, more):
         member_figures[i].append(output[1])
     rows = [o[0] for o in nominal]
@@ -151,6 +140,11 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
     atomic_write_text(out / "claims_summary.md", claims_summary_markdown(all_claims))
     atomic_write_text(out / "claims.json", json.dumps(json_safe(report), indent=2) + "\n")
     ablation.write_table(rows, out, extra_keys=("scenario",), spread_keys=SPREAD_KEYS)
+    if figures:
+        _figures(grouped, out)
+    if animation is not None:
+        proposed = grouped[(runs[0][0], runs[0][1])][("observer-smc", "fapc+rpc")]
+        animation = _animation(proposed, animation)
     return {"claims": all_claims, "rows": rows, "animation": animation}
 
 
