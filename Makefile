@@ -31,8 +31,8 @@ test: $(STAMP) browser
 reproduce: $(STAMP)
 	$(VENV)/bin/stewart-fapc reproduce --animation --out $(OUT)
 
-# The robustness study (the shipped robustness.yaml): `make robustness` (532 runs, minutes) or
-# `make robustness QUICK=1` (247 runs of 10 s); resumable, regenerates robustness.md from the runs.
+# The robustness study (the shipped robustness.yaml): `make robustness` (580 runs, minutes) or
+# `make robustness QUICK=1` (280 runs, the 10 s points and the references); resumable, regenerates robustness.md from the runs.
 ROBUSTNESS_OUT ?= results/robustness
 robustness: $(STAMP)
 	$(VENV)/bin/stewart-fapc robustness $(if $(QUICK),--quick) --out $(ROBUSTNESS_OUT)
