@@ -89,6 +89,17 @@ class MpcParams:
     fallback_frequency: float = 1.0
     # Sample period of the pose reference handed to the closed loop, s.
     output_period: float = 0.01
+    # The workspace constraint (cueing.mpc_strokes): "box" (workspace_box, four decoupled
+    # programs) or "jacobian" (the six strokes through the leg Jacobian at the present pose,
+    # re-linearised every MPC step, one coupled program; workspace_box is then not applied,
+    # the tilt angles keep tilt_angle_limit). With "jacobian", the linearised strokes are
+    # kept within stroke_use_limit x the stroke limits (-, in (0, 1]): the rest is the
+    # margin for the linearisation error.
+    stroke_constraint: str = "box"
+    stroke_use_limit: float = 0.9
+
+
+STROKE_CONSTRAINTS = ("box", "jacobian")
 
 
 @dataclass

@@ -7,7 +7,7 @@ import numpy as np
 
 from stewart_fapc.config.checks import _array, _positive
 from stewart_fapc.config.schema import ConfigError
-from stewart_fapc.config.schema_cueing import MpcParams, VestibularParams
+from stewart_fapc.config.schema_cueing import STROKE_CONSTRAINTS, MpcParams, VestibularParams
 
 MAX_STEPS = 400  # horizon / period: beyond this the QP is too big to solve at the cueing rate
 
@@ -57,3 +57,9 @@ def validate_mpc(m: MpcParams, prefix: str = "reference.mpc") -> None:
             raise ConfigError(f"{prefix}.{name}: must be >= 0, got {values.tolist()}")
     if np.all(np.asarray(m.input_weight, float) == 0):
         raise ConfigError(f"{prefix}.input_weight: at least one must be > 0 (a strictly convex QP)")
+    if m.stroke_constraint not in STROKE_CONSTRAINTS:
+        raise ConfigError(f"{prefix}.stroke_constraint: unknown value {m.stroke_constraint!r}; choose one "
+                          f"of {list(STROKE_CONSTRAINTS)}")
+    limit = _positive(m.stroke_use_limit, f"{prefix}.stroke_use_limit")
+    if limit > 1.0:
+        raise ConfigError(f"{prefix}.stroke_use_limit: must be in (0, 1], got {limit}")

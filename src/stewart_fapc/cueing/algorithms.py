@@ -18,8 +18,9 @@ def cueing_response(reference: schema.WashoutReference, vehicle: VehicleMotion, 
                     geometry: schema.Geometry):
     """The pose offsets of ``reference``'s cueing on ``vehicle`` over ``duration`` s."""
     if reference.cueing == "mpc":
-        mpc_model.check_box(reference.mpc.workspace_box, geometry)
-        return mpc.run_mpc(reference, vehicle, duration)
+        if reference.mpc.stroke_constraint == "box":
+            mpc_model.check_box(reference.mpc.workspace_box, geometry)
+        return mpc.run_mpc(reference, vehicle, duration, geometry=geometry)
     if reference.cueing == "classical":
         return workspace.response(reference, vehicle, duration)
     raise ValueError(f"reference.cueing: unknown value {reference.cueing!r}; choose one of "

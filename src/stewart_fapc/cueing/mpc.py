@@ -44,7 +44,8 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 
 from stewart_fapc.config import schema
-from stewart_fapc.cueing import mpc_model
+from stewart_fapc.config.schema_cueing import STROKE_CONSTRAINTS
+from stewart_fapc.cueing import mpc_model, mpc_strokes
 from stewart_fapc.cueing.vehicle import VehicleMotion
 
 SINGLE_STEPS = 10  # first inputs each free; the rest held over blocks ...
@@ -100,17 +101,22 @@ class MpcStep:
     input: np.ndarray
     success: bool
     solve_time: float
+    cpu_time: float = math.nan  # the process's CPU time in the solver calls, s
 
 
 class CueingMpc:
     """The QP of the module docstring, built once; :meth:`solve` per step.
 
     ``params`` (schema.MpcParams), ``vestibular`` (schema.VestibularParams), ``head_position``
-    (3, m, in {P}), ``gravity`` (m/s^2).
+    (3, m, in {P}), ``gravity`` (m/s^2), ``geometry`` (schema.Geometry: needed by
+    ``params.stroke_constraint`` "jacobian", :mod:`stewart_fapc.cueing.mpc_strokes`).
     """
 
     def __init__(self, params: schema.MpcParams, vestibular: schema.VestibularParams,
-                 head_position, gravity: float):
+                 head_position, gravity: float, geometry: schema.Geometry | None = None):
+        if params.stroke_constraint not in STROKE_CONSTRAINTS:
+            raise ValueError(f"reference.mpc.stroke_constraint: unknown value {params.stroke_constraint!r}; "
+                             f"choose one of {list(STROKE_CONSTRAINTS)}")
         self.params = params
         h = float(params.period)
         self.steps = N = int(round(float(params.horizon) / h))
@@ -156,7 +162,13 @@ class CueingMpc:
         self.options = SolverOptions()
         for key, value in OSQP_OPTIONS.items():
             self.options.SetOption(self.solver.solver_id(), key, value)
-        self._parts = [_SubProblem(self.H, self._A, axes, m) for axes in self.groups]
+        self.coupled = None
+        if params.stroke_constraint == "jacobian":  # one coupled program (mpc_strokes)
+            self.coupled = mpc_strokes.CoupledStrokeProgram(self.H, GaE, Phi, self.constrained, n,
+                                                            params, geometry)
+            self.groups = [tuple(range(m))]
+        self._parts = ([] if self.coupled else
+                       [_SubProblem(self.H, self._A, axes, m) for axes in self.groups])
         self._guess = np.zeros(E.shape[1])
 
     def vehicle_reference(self, vehicle_state, vehicle_inputs) -> np.ndarray:
@@ -173,24 +185,30 @@ class CueingMpc:
         offset = self._con_x @ state
         lower, upper = -self._limit - offset, self._limit - offset
         z = np.zeros_like(self._guess)
-        elapsed = 0.0
+        elapsed = cpu = 0.0
+        if self.coupled is not None:
+            z, elapsed, cpu = self.coupled.solve(self.solver, self.options, state, g, self._guess)
+            if z is None:
+                self._guess = np.zeros_like(self._guess)
+                return MpcStep(fallback_input(state, self.params), False, elapsed, cpu)
         for part in self._parts:
             part.linear.evaluator().UpdateCoefficients(g[part.columns])
             part.constraint.evaluator().set_bounds(lower[part.rows], upper[part.rows])
-            start = time.perf_counter()
+            start, cpu_start = time.perf_counter(), time.process_time()
             result = self.solver.Solve(part.prog, self._guess[part.columns], self.options)
             elapsed += time.perf_counter() - start
+            cpu += time.process_time() - cpu_start
             z_part = result.GetSolution(part.z) if result.is_success() else None
             if z_part is None or not np.all(np.isfinite(z_part)):
                 self._guess = np.zeros_like(self._guess)
-                return MpcStep(fallback_input(state, self.params), False, elapsed)
+                return MpcStep(fallback_input(state, self.params), False, elapsed, cpu)
             z[part.columns] = z_part
         # Warm start: the plan shifted by one step (blocks keep their values).
         plan = (self.E @ z).reshape(-1, 6)
         shifted = np.vstack([plan[1:], plan[-1:]]).ravel()
         self._guess = self._E_pinv @ shifted
-        self.last_plan = plan
-        return MpcStep(plan[0].copy(), True, elapsed)
+        self.last_plan, self.last_z = plan, z
+        return MpcStep(plan[0].copy(), True, elapsed, cpu)
 
 
 def coupled_groups(H, A, inputs: int) -> list[tuple[int, ...]]:
@@ -255,14 +273,22 @@ class MpcResponse:
     steps: int = 0
     step_times: np.ndarray = field(default_factory=lambda: np.zeros(0))  # MPC step times, s
     inputs: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))  # pose jerks
+    cpu_times: np.ndarray = field(default_factory=lambda: np.zeros(0))  # CPU s per step
+    strokes: dict | None = None  # stroke_constraint "jacobian": mpc_strokes' record
 
     def stats(self) -> dict:
         """Solve-time and failure figures (JSON-safe)."""
         ms = 1e3 * np.asarray(self.solve_times)
-        return {"steps": int(self.steps), "failures": int(self.failures),
-                "solve_time_median_ms": float(np.median(ms)) if ms.size else math.nan,
-                "solve_time_p99_ms": float(np.percentile(ms, 99)) if ms.size else math.nan,
-                "solve_time_max_ms": float(np.max(ms)) if ms.size else math.nan}
+        out = {"steps": int(self.steps), "failures": int(self.failures),
+               "solve_time_median_ms": float(np.median(ms)) if ms.size else math.nan,
+               "solve_time_p99_ms": float(np.percentile(ms, 99)) if ms.size else math.nan,
+               "solve_time_max_ms": float(np.max(ms)) if ms.size else math.nan}
+        cpu = 1e3 * np.asarray(self.cpu_times)
+        if cpu.size:
+            out.update(cpu_time_median_ms=float(np.median(cpu)), cpu_time_p99_ms=float(np.percentile(cpu, 99)))
+        if self.strokes is not None:
+            out.update(self.strokes)
+        return out
 
 
 def _vehicle_inputs(vehicle: VehicleMotion, times, gravity: float) -> np.ndarray:
@@ -280,7 +306,7 @@ def held_prediction(now, steps: int, period: float, decay: float) -> np.ndarray:
 
 
 def run_mpc(reference: schema.WashoutReference, vehicle: VehicleMotion, duration: float,
-            mpc: CueingMpc | None = None) -> MpcResponse:
+            mpc: CueingMpc | None = None, geometry: schema.Geometry | None = None) -> MpcResponse:
     """The receding-horizon MPC on ``vehicle`` from rest at home over ``duration`` s.
 
     The model state advances by the model itself (the cueing runs open loop with respect to
@@ -289,24 +315,27 @@ def run_mpc(reference: schema.WashoutReference, vehicle: VehicleMotion, duration
     """
     p = reference.mpc
     g = float(reference.washout.gravity)
-    mpc = mpc or CueingMpc(p, reference.vestibular, reference.head_position, g)
+    mpc = mpc or CueingMpc(p, reference.vestibular, reference.head_position, g, geometry)
     h, N = float(p.period), mpc.steps
     count = int(math.ceil(float(duration) / h - 1e-9)) + 1
     state = np.zeros(mpc.model.num_states)
     vstate = np.zeros(mpc.vehicle.num_states)
     inputs, solve_times, failures = np.zeros((count, 6)), np.zeros(count), 0
+    cpu_times = np.zeros(count)
     for k in range(count):
         t = k * h
         now = _vehicle_inputs(vehicle, [t], g)[0]
         future = (_vehicle_inputs(vehicle, t + h * np.arange(N), g) if p.preview
                   else held_prediction(now, N, h, float(p.prediction_decay)))
         step = mpc.solve(state, mpc.vehicle_reference(vstate, future))
-        inputs[k], solve_times[k] = step.input, step.solve_time
+        inputs[k], solve_times[k], cpu_times[k] = step.input, step.solve_time, step.cpu_time
         failures += not step.success
         state = mpc.model.A @ state + mpc.model.B @ step.input
         vstate = mpc.vehicle.A @ vstate + mpc.vehicle.B @ now
     times, poses = pose_samples(inputs, h, float(p.output_period))
-    return MpcResponse(times, poses, solve_times, failures, count, h * np.arange(count), inputs)
+    record = dict(mpc.coupled.record) if mpc.coupled is not None else None
+    return MpcResponse(times, poses, solve_times, failures, count, h * np.arange(count), inputs,
+                       cpu_times, record)
 
 
 def pose_samples(inputs, period: float, output_period: float):
