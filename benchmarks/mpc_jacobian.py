@@ -11,6 +11,9 @@ stroke use (the limit; the tuned washout from ``--tuned-json``):
   ``stroke_use_limit`` = c x the limit whose poses use no more stroke than the limit (the
   linearisation error is what c < 1 absorbs).
 
+``--jacobian-weights``: the jacobian row's weights from a ``benchmarks/mpc_preview_tuning.py
+--stroke-constraint jacobian`` JSON (tuned with the same budget) instead of PREVIEW.
+
 Then each row runs through the closed loop on ``--engine`` (:func:`comparison.run_row`); the
 tuned washout's closed-loop row is read from ``--tuned-json`` (deterministic, same code). Prints
 and writes JSON (solve wall and CPU times per MPC step, the load average; the machine is shared).
@@ -70,6 +73,8 @@ def main(argv=None):
     parser.add_argument("--engine", default="mujoco", choices=schema.ENGINES)
     parser.add_argument("--tuned-json", default="docs/benchmarks/predictive_cueing.json")
     parser.add_argument("--json", default="docs/benchmarks/mpc_jacobian.json")
+    parser.add_argument("--jacobian-weights", default=None,
+                        help="a mpc_preview_tuning.py JSON: its trial values for the jacobian row")
     args = parser.parse_args(argv)
     geometry = loader.load_scenario().geometry
     earlier = json.loads(Path(args.tuned_json).read_text())
@@ -79,12 +84,15 @@ def main(argv=None):
     out = {"machine": platform.node(), "engine": args.engine, "weights": mpc_preview.PREVIEW,
            "load_average_before": list(os.getloadavg()), "fits": {}, "rows": []}
     base = mpc_preview.preview_params(mpc_preview.PREVIEW)
+    jac_values = (json.loads(Path(args.jacobian_weights).read_text())["values"] if args.jacobian_weights
+                  else mpc_preview.PREVIEW)
+    out["jacobian_weights"] = jac_values
     for drive, vehicle in on.items():
         washout_row = next(r for r in earlier["rows"] if r["drive"] == drive and r["row"] == "classical (tuned)")
         out["rows"].append(washout_row)
         t0 = time.perf_counter()
         box_scale, box_use = mpc_preview.fit_box_scale(base, vehicle, geometry, limits[drive])
-        jac = copy.deepcopy(base)
+        jac = mpc_preview.preview_params(jac_values)
         jac.stroke_constraint = "jacobian"
         c, jac_use, jac_stats = fit_stroke_limit(jac, vehicle, geometry, limits[drive])
         jac.stroke_use_limit = c * limits[drive]

@@ -27,8 +27,11 @@ Drake's ``OsqpSolver`` runs ``osqp_setup`` (scaling, KKT factorisation) again on
 ``Solve``, so the smaller programs also make that setup cheaper
 (``benchmarks/mpc_solve_time.py`` measures both). The constraints are hard (the QP is
 feasible from any state inside the box with rates inside the limit: all-zero inputs hold a
-state at rest); a failed solve (not "solution found", or a non-finite plan) applies
-:func:`fallback_input` (hold, then a critically damped return to neutral), counted.
+state at rest). With ``MpcParams.stroke_constraint`` "jacobian" the box rows are replaced by
+the six strokes through the leg Jacobian at the present pose, re-linearised every step, which
+couple all axes into one program (:mod:`stewart_fapc.cueing.mpc_strokes`). A failed solve
+(not "solution found", or a non-finite plan) applies :func:`fallback_input` (hold, then a
+critically damped return to neutral), counted.
 
 Reference: Drop, Olivari et al., and Khusro et al. (Vehicles 2020) formulate MPC cueing this
 way (vestibular model in the prediction model; tilt coordination through gravity).
