@@ -48,7 +48,9 @@ def test_ports_and_one_evaluation_equal_the_law():
     for port, value in zip(("pose", "pose_rate", "pose_acceleration"), motion):
         dut.GetInputPort(port).FixValue(context, value)
     expected = inverse_dynamics_forces(feedforward_model(scenario), *motion)
-    np.testing.assert_array_equal(dut.GetOutputPort("feedforward_force").Eval(context), expected)
+    # The block evaluates the law's compiled one-pose twin: equal to rounding (its module).
+    np.testing.assert_allclose(dut.GetOutputPort("feedforward_force").Eval(context), expected,
+                               rtol=1e-12)
     # At rest at neutral every leg carries part of the platform's weight (pushes).
     for port, value in zip(("pose", "pose_rate", "pose_acceleration"),
                            (kinematics.home_pose(scenario.geometry), np.zeros(6), np.zeros(6))):
@@ -78,12 +80,15 @@ def test_payload_estimate_one_step_equals_the_law():
     nominal = inverse_dynamics_forces(feedforward_model(scenario), *motion)
     phi = payload_regressor(nominal, inverse_dynamics_forces(payload_regressor_model(scenario),
                                                              *motion), m_n, m_n + REGRESSOR_DELTA)
-    np.testing.assert_array_equal(dut.GetOutputPort("feedforward_force").Eval(context), nominal)
+    np.testing.assert_allclose(dut.GetOutputPort("feedforward_force").Eval(context), nominal,
+                               rtol=1e-12)
     np.testing.assert_array_equal(dut.GetOutputPort("payload_estimate").Eval(context), [m_n])
     context.SetTime(H - LEAD / 2)
     updated = dut.EvalUniquePeriodicDiscreteUpdate(context)
     expected = law.step(m_n, u, nominal, phi, desired_acceleration=legs).payload_mass
-    assert updated.get_vector(0).value()[0] == expected != m_n
+    # u_ff and phi come from the compiled twin (equal to rounding), so m^ to rounding too.
+    assert updated.get_vector(0).value()[0] == pytest.approx(expected, rel=1e-12)
+    assert expected != m_n
     context.SetDiscreteState(updated.get_vector(0).value())
     np.testing.assert_allclose(dut.GetOutputPort("feedforward_force").Eval(context),
                                nominal + (expected - m_n) * phi, rtol=1e-12)

@@ -10,7 +10,9 @@ In ``simulate`` the feedforward is a table over the reference known in advance
 (:class:`~stewart_fapc.control.blocks.feedforward.FeedforwardTable`); live, the reference
 is the supervisor's, one tick at a time, so :class:`LiveFeedforward` evaluates u_ff =
 :func:`~stewart_fapc.control.laws.feedforward.inverse_dynamics_forces` of the nominal
-model (:func:`~stewart_fapc.control.blocks.feedforward.feedforward_model`) on the
+model (:func:`~stewart_fapc.control.blocks.feedforward.feedforward_model`; evaluated by its
+compiled one-pose twin :class:`~stewart_fapc.control.laws.feedforward_kernel.OnePoseInverseDynamics`,
+equal to rounding and 12x cheaper, so a tick stays inside its period) on the
 supervisor's commanded pose and its rate and acceleration at tick k (Dasgupta &
 Mruthyunjaya 1998; Tsai 2000; the law's docstring). The rate and acceleration are the
 analytic derivatives of the supervisor's quintic blends where it has them (the return to
@@ -32,7 +34,7 @@ import numpy as np
 
 from stewart_fapc.control.blocks.feedforward import feedforward_model
 from stewart_fapc.control.blocks.payload_estimate import REGRESSOR_DELTA, payload_regressor_model
-from stewart_fapc.control.laws.feedforward import inverse_dynamics_forces
+from stewart_fapc.control.laws.feedforward_kernel import OnePoseInverseDynamics
 from stewart_fapc.platform import kinematics
 from stewart_fapc.control.laws.payload_estimate import PayloadEstimator, payload_regressor
 from stewart_fapc.systems import LeafSystem
@@ -60,6 +62,7 @@ class LiveFeedforward(LeafSystem):
         super().__init__()
         control = scenario.control
         self.model = feedforward_model(scenario)
+        self._forces = OnePoseInverseDynamics(self.model)  # compiled: ~0.1 ms, not 1.3 ms a tick
         self.law = None
         period = float(control.period)
         self._inputs = [self.DeclareVectorInputPort(name=name, size=6) for name in MOTION_INPUTS]
@@ -67,6 +70,7 @@ class LiveFeedforward(LeafSystem):
         if control.payload_estimate.method != "none":
             params = control.payload_estimate
             self.heavier = payload_regressor_model(scenario)
+            self._heavier_forces = OnePoseInverseDynamics(self.heavier)
             nominal = float(control.feedforward_model.payload_mass)
             self.law = PayloadEstimator(params.time_constant, params.mass_bounds, nominal, period,
                                         acceleration_scale=params.acceleration_scale)
@@ -90,10 +94,10 @@ class LiveFeedforward(LeafSystem):
     def _calc_nominal(self, context, value) -> None:
         q, qd, qdd = (port.Eval(context) for port in self._inputs)
         try:
-            force = inverse_dynamics_forces(self.model, q, qd, qdd)
+            force = self._forces(q, qd, qdd)
             regressor = legs = None
             if self.law is not None:
-                regressor = payload_regressor(force, inverse_dynamics_forces(self.heavier, q, qd, qdd),
+                regressor = payload_regressor(force, self._heavier_forces(q, qd, qdd),
                                               self.law.nominal_mass,
                                               self.law.nominal_mass + REGRESSOR_DELTA)
                 if self.law.acceleration_scale is not None:  # x_d'' per leg, for m_s^2
