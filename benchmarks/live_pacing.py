@@ -111,10 +111,14 @@ def _start_sender(port, send_for, log_path, start_delay, bad=False):
     return subprocess.Popen(command, env={**os.environ, "PYTHONPATH": str(ROOT / "src")})
 
 
-def _start_rig_sim(engine):
+def _start_rig_sim(engine, realtime_priority=None, cpu=None):
     command = [sys.executable, "-c", "from stewart_fapc.cli.app import main; main()", "rig-sim",
                "--listen", "udp://127.0.0.1:0", "--scenario", "washout-braking", "--engine",
                engine, "--idle-timeout", "5"]
+    if realtime_priority is not None:
+        command += ["--realtime-priority", str(realtime_priority)]
+    if cpu is not None:
+        command += ["--cpu", str(cpu)]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, text=True,
                                env={**os.environ, "PYTHONPATH": str(ROOT / "src")})
     line = process.stdout.readline()  # "rig-sim: listening on udp://127.0.0.1:PORT"
@@ -151,7 +155,7 @@ def _run(args, case, duration, send_for, rig=False, bad=False):
     rig_process = interface = link = strokes = None
     receiver = UdpEndpoint()
     if rig:
-        rig_process, rig_port = _start_rig_sim(args.engine)
+        rig_process, rig_port = _start_rig_sim(args.engine, args.realtime_priority, args.rig_cpu)
         link = UdpEndpoint(peer=UdpAddress("127.0.0.1", rig_port))
         g = scenario.geometry
         interface = RigInterface(link, h, (g.stroke_lower, g.stroke_upper))
@@ -167,7 +171,8 @@ def _run(args, case, duration, send_for, rig=False, bad=False):
                                 bad=bad)
         time.sleep(2.0 + soft_start)
         try:
-            run = run_live(loop, duration, initial_stroke=strokes, spin=args.spin * 1e-3)
+            run = run_live(loop, duration, initial_stroke=strokes, spin=args.spin * 1e-3,
+                           realtime_priority=args.realtime_priority, cpu=args.cpu)
         finally:
             process.wait(timeout=send_for + 60)
             receiver.close()
@@ -277,6 +282,11 @@ def main():
                         help="ms of spin the pacing_floor case compares")
     parser.add_argument("--json", help="write the figures as JSON to this file (after every case)")
     parser.add_argument("--ticks-dir", help="keep each paced run's per-tick record here")
+    parser.add_argument("--realtime-priority", type=int, default=None,
+                        help="SCHED_FIFO priority of the loop and of rig-sim (run_live's "
+                             "realtime_priority; needs root or ulimit -r) [normal scheduler]")
+    parser.add_argument("--cpu", type=int, default=None, help="the loop's CPU [any]")
+    parser.add_argument("--rig-cpu", type=int, default=None, help="rig-sim's CPU [any]")
     parser.add_argument("--spin", type=float, default=1.0,
                         help="ms of busy wait before each tick's due time (run_live's spin)")
     parser.add_argument("--return-time", type=float, default=0.39,
@@ -294,7 +304,8 @@ def main():
     if args.role == "sender":
         return sender(args)
     out = {"duration_s": args.duration, "preset": args.preset, "engine": args.engine,
-           "period_ms": 10.0, "spin_ms": args.spin, "return_time_s": args.return_time,
+           "period_ms": 10.0, "spin_ms": args.spin, "realtime_priority": args.realtime_priority,
+           "cpu": args.cpu, "rig_cpu": args.rig_cpu, "return_time_s": args.return_time,
            "load_average": os.getloadavg(), "cpus": os.cpu_count(), "complete": False}
     cases = [case for case in args.cases.split(",") if case]
     unknown = sorted(set(cases) - set(CASES))

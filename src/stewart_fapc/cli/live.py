@@ -49,11 +49,17 @@ def _address(text, option):
                    "'preset': the preset's control.feedforward")
 @click.option("--spin", type=float, default=1.0, show_default=True,
               help="ms of busy wait before each tick's due time (the rest is time.sleep)")
+@click.option("--realtime-priority", type=click.IntRange(1, 99), default=None,
+              help="run the paced loop as SCHED_FIFO at this priority (Linux; needs root, "
+                   "CAP_SYS_NICE or ulimit -r) [default: the normal scheduler]")
+@click.option("--cpu", type=click.IntRange(0, None), default=None,
+              help="pin the loop to this CPU [default: any]")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False),
               help="output folder")
 @engine_option
 def live_command(scenario_path, preset, telemetry, telemetry_peer, rig, rig_bind, rig_wait, meshcat,
-                 duration, soft_start, return_time, feedforward, spin, out_dir, engine):
+                 duration, soft_start, return_time, feedforward, spin, realtime_priority, cpu,
+                 out_dir, engine):
     """Run the closed loop live: telemetry -> washout -> supervisor -> controller -> plant/rig.
 
     Writes what ``simulate`` writes (signals.npz/.csv, metrics.json, scenario.yaml) plus
@@ -62,6 +68,7 @@ def live_command(scenario_path, preset, telemetry, telemetry_peer, rig, rig_bind
     from stewart_fapc.live.diagram import build_live_loop
     from stewart_fapc.live.endpoints import UdpAddress, UdpEndpoint, is_loopback
     from stewart_fapc.live.rig import RigError, RigInterface
+    from stewart_fapc.live.realtime import RealtimeError
     from stewart_fapc.live.runner import run_live
     from stewart_fapc.live.supervisor_law import SupervisorParams
 
@@ -107,8 +114,9 @@ def live_command(scenario_path, preset, telemetry, telemetry_peer, rig, rig_bind
         loop = build_live_loop(scenario, receiver, rig=interface, meshcat=view, supervisor=params)
         click.echo(f"live: telemetry on {receiver.address}, rig {rig}, {duration:g} s, "
                    f"period {scenario.control.period * 1e3:g} ms")
-        run = run_live(loop, duration, initial_stroke=strokes, spin=spin * 1e-3)
-    except (ValueError, RigError, OSError) as error:
+        run = run_live(loop, duration, initial_stroke=strokes, spin=spin * 1e-3,
+                       realtime_priority=realtime_priority, cpu=cpu)
+    except (ValueError, RigError, OSError, RealtimeError) as error:
         fail(error)
     finally:
         for endpoint in endpoints:
@@ -153,10 +161,17 @@ def telemetry_replay_command(drive, to, rate, duration, source):
 @click.option("--idle-timeout", type=float, default=10.0, show_default=True,
               help="stop after this many s without a valid command")
 @click.option("--duration", type=float, default=None, help="stop after this many s [no limit]")
+@click.option("--realtime-priority", type=click.IntRange(1, 99), default=None,
+              help="run the simulated rig as SCHED_FIFO at this priority (Linux; needs root, "
+                   "CAP_SYS_NICE or ulimit -r) [default: the normal scheduler]")
+@click.option("--cpu", type=click.IntRange(0, None), default=None,
+              help="pin the rig to this CPU [default: any]")
 @engine_option
-def rig_sim_command(listen, peer, scenario_path, idle_timeout, duration, engine):
+def rig_sim_command(listen, peer, scenario_path, idle_timeout, duration, realtime_priority, cpu,
+                    engine):
     """Run the simulated platform behind the rig's UDP port set (for ``live --rig``)."""
     from stewart_fapc.config import schema
+    from stewart_fapc.live.realtime import RealtimeError, realtime
     from stewart_fapc.live.rig_sim import SimulatedRig, serve
 
     address = _address(listen, "--listen")
@@ -164,10 +179,12 @@ def rig_sim_command(listen, peer, scenario_path, idle_timeout, duration, engine)
     try:
         scenario = load_variant(scenario_path, None, None, None, None, engine)
         rig = SimulatedRig(scenario)
-        counts = serve(rig, address, peer_address, idle_timeout=idle_timeout, duration=duration,
-                       bound=lambda a: click.echo(f"rig-sim: listening on {a}", nl=True) or
-                       click.get_text_stream("stdout").flush())
-    except (schema.ConfigError, ValueError, OSError) as error:
+        with realtime(realtime_priority, cpu):
+            counts = serve(rig, address, peer_address, idle_timeout=idle_timeout,
+                           duration=duration,
+                           bound=lambda a: click.echo(f"rig-sim: listening on {a}", nl=True) or
+                           click.get_text_stream("stdout").flush())
+    except (schema.ConfigError, ValueError, OSError, RealtimeError) as error:
         fail(error)
     click.echo(f"rig-sim: {counts['accepted']} commands answered, "
                f"{sum(v for k, v in counts.items() if k != 'accepted')} rejected")

@@ -51,6 +51,7 @@ from stewart_fapc import files
 from stewart_fapc.control.blocks.timing import DEFAULT_LEAD
 from stewart_fapc.live.diagram import LIVE_SIGNALS, LiveLoop
 from stewart_fapc.live.endpoints import sleep_until
+from stewart_fapc.live.realtime import check_priority, realtime
 from stewart_fapc.live.supervisor_law import PARKED
 from stewart_fapc.loop import metrics
 from stewart_fapc.loop.diagram import SIGNALS
@@ -136,16 +137,20 @@ class LiveRun:
 
 
 def run_live(loop: LiveLoop, duration: float, *, initial_stroke=None, park_grace: float = 5.0,
-             on_tick=None, start_delay: float = 0.05, spin: float = 1e-3) -> LiveRun:
+             on_tick=None, start_delay: float = 0.05, spin: float = 1e-3,
+             realtime_priority: int | None = None, cpu: int | None = None) -> LiveRun:
     """Run ``loop`` paced to the wall clock for ``duration`` s, then park (module docstring).
 
     ``initial_stroke``: the rig's first strokes (with a rig); ``park_grace``: s the
     runner waits at most for the park after ``duration``; ``on_tick(k, context)``: called
     after each tick (tests, fault injection); ``start_delay``: s from now to D_1;
-    ``spin``: s of busy wait before each due time (0: sleep only).
+    ``spin``: s of busy wait before each due time (0: sleep only); ``realtime_priority``
+    (1-99) and ``cpu``: run the paced ticks as SCHED_FIFO at that priority, pinned to that
+    CPU (:mod:`stewart_fapc.live.realtime`; None: the normal scheduler).
     """
     if not (math.isfinite(spin) and 0.0 <= spin < loop.period):
         raise ValueError(f"spin: must be in [0, the period {loop.period} s), got {spin}")
+    check_priority(realtime_priority)
     h = loop.period
     simulator = Simulator(loop.diagram)
     context = simulator.get_mutable_context()
@@ -156,7 +161,7 @@ def run_live(loop: LiveLoop, duration: float, *, initial_stroke=None, park_grace
     receiver_context = loop.receiver.GetMyContextFromRoot(context)
     n_run = int(round(float(duration) / h))
     n_max = n_run + int(math.ceil(float(park_grace) / h))
-    due, late, compute, end, sequence, cpu, switches = (
+    due, late, compute, end, sequence, cpu_time, switches = (
         _touched(n_max, np.int64), _touched(n_max), _touched(n_max), _touched(n_max, np.int64),
         _touched(n_max), _touched(n_max), _touched(n_max, np.int64))
     reserve_tick_logs(loop, context, n_max + 2)
@@ -167,16 +172,17 @@ def run_live(loop: LiveLoop, duration: float, *, initial_stroke=None, park_grace
     gc.freeze()
     gc.disable()
     try:
-        count, wall = _pace(loop, simulator, context, run_port, receiver_context, h, n_run, n_max,
-                            start_delay, on_tick,
-                            (due, late, compute, end, sequence, cpu, switches),
-                            int(round(spin * 1e9)))
+        with realtime(realtime_priority, cpu):
+            count, wall = _pace(loop, simulator, context, run_port, receiver_context, h, n_run,
+                                n_max, start_delay, on_tick,
+                                (due, late, compute, end, sequence, cpu_time, switches),
+                                int(round(spin * 1e9)))
     finally:
         gc.unfreeze()
         if collecting:
             gc.enable()
     ticks = TickRecord(due[:count], late[:count], compute[:count], end[:count], sequence[:count],
-                       cpu[:count], switches[:count])
+                       cpu_time[:count], switches[:count])
     result = _result(loop, context, wall, ticks)
     return LiveRun(result=result, ticks=ticks, interventions=list(loop.supervisor.interventions),
                    telemetry_counts=loop.receiver.parser.counts.as_dict())
