@@ -29,7 +29,7 @@ import math
 from dataclasses import dataclass
 
 from stewart_fapc.config import schema
-from stewart_fapc.cueing import algorithms, washout_tuning
+from stewart_fapc.cueing import algorithms, mpc_tuning, washout_tuning
 from stewart_fapc.cueing.vehicle import VehicleMotion
 from stewart_fapc.cueing.workspace import pose_stroke_use
 
@@ -46,13 +46,7 @@ def suggest(trial, base: schema.MpcParams) -> schema.MpcParams:
     """MPC parameters (preview) for an Optuna ``trial`` (module docstring)."""
     p = copy.deepcopy(base)
     p.preview = True
-    pose, rate = trial.suggest_float("pose", 0.1, 10.0, log=True), trial.suggest_float("rate", 0.1, 10.0, log=True)
-    p.pose_weight = [pose * w for w in base.pose_weight]
-    p.rate_weight = [rate * w for w in base.rate_weight]
-    p.terminal_weight = trial.suggest_float("terminal", 10.0, 2000.0, log=True)
-    omega = trial.suggest_float("omega", 0.3, 3.0, log=True)
-    p.angular_rate_weight = [omega * w for w in base.angular_rate_weight]
-    return p
+    return mpc_tuning.suggest_weights(trial, base, p)
 
 
 def preview_params(values: dict | None = None, box_scale: float = 1.0,

@@ -70,6 +70,13 @@ def suggest(trial, base: schema.MpcParams) -> schema.MpcParams:
     p = copy.deepcopy(base)
     p.preview = False
     p.prediction_decay = trial.suggest_float("decay", 0.2, 20.0, log=True)
+    return suggest_weights(trial, base, p)
+
+
+def suggest_weights(trial, base: schema.MpcParams, p: schema.MpcParams) -> schema.MpcParams:
+    """``p`` with the weights of an Optuna ``trial``: factors (log-uniform) on ``base``'s pose,
+    rate and angular-rate weights and the terminal weight (module docstring); the search
+    space the no-preview and the preview tunings (``mpc_preview``) share."""
     pose, rate = trial.suggest_float("pose", 0.1, 10.0, log=True), trial.suggest_float("rate", 0.1, 10.0, log=True)
     p.pose_weight = [pose * w for w in base.pose_weight]
     p.rate_weight = [rate * w for w in base.rate_weight]
