@@ -17,7 +17,7 @@ limits stay as in the box mode; ``workspace_box`` is not applied.
 
 The linearisation error is not bounded a priori: (1 - c) of the stroke is kept as margin
 for it, and every plan's poses are checked through the inverse kinematics
-(:attr:`CoupledStrokeProgram.record`: the largest true stroke use of the planned poses and
+(``CoupledStrokeProgram.record``: the largest true stroke use of the planned poses and
 the largest |x(q_k) - linearised| seen), so a run reports by how much the margin held.
 """
 

@@ -102,8 +102,7 @@ class PayloadEstimatorBlock(LeafSystem):
         input  ``control_force``: u[k], N.
         input  ``nominal_feedforward_force``: u_ff(m_n), N.
         input  ``payload_regressor``: phi, N/kg.
-        input  ``desired_acceleration``: x_d'', m/s^2 (only when the law has an
-            ``acceleration_scale``).
+        input  ``desired_acceleration``: x_d'', m/s^2 (only with the law's ``acceleration_scale``).
         output ``payload_estimate`` (1): m^[k], kg (state).
         output ``feedforward_force``: u_ff(m^[k]) = u_ff(m_n) + (m^ - m_n) phi, N.
 
