@@ -143,6 +143,19 @@ def targets_markdown(rows: list[dict], preview: str = "MPC (preview)") -> str:
     return "\n".join(lines) + "\n"
 
 
+def _against_tuned_washout(rows: list[dict], first: str, second: str):
+    """Per drive with all three rows: (drive, the tuned washout's row, ``first``'s,
+    ``second``'s, the four cells: their sensed-error RMS changes f, ω against the washout)."""
+    by = {(r["drive"], r["row"]): r for r in rows}
+    f_key, w_key = "sensed_rms_specific_force_total_m_s2", "sensed_rms_angular_rate_total_deg_s"
+    for drive in dict.fromkeys(r["drive"] for r in rows):
+        base, one, two = (by.get((drive, row)) for row in ("classical (tuned)", first, second))
+        if base is None or one is None or two is None:
+            continue
+        yield drive, base, one, two, [f"{100 * _change(r[k], base[k]):+.1f} %"
+                                      for r in (one, two) for k in (f_key, w_key)]
+
+
 def no_preview_markdown(rows: list[dict]) -> str:
     """Without preview, held prediction and default weights against the tuned prediction and
     weights (:mod:`stewart_fapc.cueing.mpc_tuning`): the change of the sensed-error RMS
@@ -151,14 +164,8 @@ def no_preview_markdown(rows: list[dict]) -> str:
              "Change of the sensed-error RMS against the classical washout (tuned); target <= -10 %.",
              "", "| drive | held: f | held: ω | tuned: f | tuned: ω | stroke use held / tuned / washout |",
              "|---|---|---|---|---|---|"]
-    by = {(r["drive"], r["row"]): r for r in rows}
-    f_key, w_key = "sensed_rms_specific_force_total_m_s2", "sensed_rms_angular_rate_total_deg_s"
-    for drive in dict.fromkeys(r["drive"] for r in rows):
-        base, held, live = (by.get((drive, row)) for row in ("classical (tuned)", "MPC (no preview, held)",
-                                                             "MPC (no preview)"))
-        if base is None or held is None or live is None:
-            continue
-        cells = [f"{100 * _change(r[k], base[k]):+.1f} %" for r in (held, live) for k in (f_key, w_key)]
+    for drive, base, held, live, cells in _against_tuned_washout(
+            rows, "MPC (no preview, held)", "MPC (no preview)"):
         lines.append(f"| {drive} | " + " | ".join(cells) + f" | {held['stroke_use']:.3f} / "
                      f"{live['stroke_use']:.3f} / {base['stroke_use']:.3f} |")
     return "\n".join(lines) + "\n"
@@ -172,14 +179,8 @@ def preview_markdown(rows: list[dict]) -> str:
              "Change of the sensed-error RMS against the classical washout (tuned); target <= -30 %.",
              "", "| drive | default: f | default: ω | tuned: f | tuned: ω | stroke use default / tuned / "
              "washout | false cues default / tuned / washout (s) |", "|---|---|---|---|---|---|---|"]
-    by = {(r["drive"], r["row"]): r for r in rows}
-    f_key, w_key = "sensed_rms_specific_force_total_m_s2", "sensed_rms_angular_rate_total_deg_s"
-    for drive in dict.fromkeys(r["drive"] for r in rows):
-        base, default, tuned = (by.get((drive, row)) for row in ("classical (tuned)", "MPC (preview)",
-                                                                 "MPC (preview, tuned)"))
-        if base is None or default is None or tuned is None:
-            continue
-        cells = [f"{100 * _change(r[k], base[k]):+.1f} %" for r in (default, tuned) for k in (f_key, w_key)]
+    for drive, base, default, tuned, cells in _against_tuned_washout(
+            rows, "MPC (preview)", "MPC (preview, tuned)"):
         lines.append(f"| {drive} | " + " | ".join(cells) + f" | {default['stroke_use']:.3f} / "
                      f"{tuned['stroke_use']:.3f} / {base['stroke_use']:.3f} | {default['false_cue_time_s']:.2f} / "
                      f"{tuned['false_cue_time_s']:.2f} / {base['false_cue_time_s']:.2f} |")
