@@ -209,8 +209,13 @@ def resolve_predictor_delay(scenario: Scenario):
                                               delay_ticks=int(scenario.sensors.delay_ticks)))
 
 
-def _build(scenario, duration, log_plant_rate, meshcat, compensator, fused,
-           stop_on_divergence=False, wire_ideal=True) -> ClosedLoop:
+def controller_inputs(scenario: Scenario, duration: float | None = None) -> tuple:
+    """What the closed loop's controller is built from (shared with :mod:`stewart_fapc.loop.twin`):
+    ``(trajectory, control, reference, feedforward, fan_ranges, force_limit)``, the reference
+    trajectory checked against the stroke limits over ``duration`` (default the scenario's), the
+    control parameters (:func:`resolve_predictor_delay`), its TickTable, the feedforward table
+    (None when off), the FAN ranges from the reference (None where the preset sets them) and
+    the force limit K_sv U_max (N)."""
     duration = scenario.duration if duration is None else float(duration)
     step = plant_time_step(scenario)
     trajectory = trajectories.make_reference(scenario)
@@ -229,6 +234,15 @@ def _build(scenario, duration, log_plant_rate, meshcat, compensator, fused,
     fan_ranges = (fan_ranges_from_reference(reference, duration, h)
                   if control.fan.stroke_range is None or control.fan.rate_range is None else None)
     force_limit = scenario.actuator.spool_constant * scenario.actuator.valve_limit
+    return trajectory, control, reference, feedforward, fan_ranges, force_limit
+
+
+def _build(scenario, duration, log_plant_rate, meshcat, compensator, fused,
+           stop_on_divergence=False, wire_ideal=True) -> ClosedLoop:
+    step = plant_time_step(scenario)
+    trajectory, control, reference, feedforward, fan_ranges, force_limit = controller_inputs(
+        scenario, duration)
+    h = control.period
     if fused is None:
         fused = compensator is None or isinstance(compensator, str)
 

@@ -191,6 +191,19 @@ def simulate(scenario: schema.Scenario, duration: float | None = None,
             raise SimulationError(f"simulation of {loop.diagram.get_name()} stopped early at "
                                   f"t = {context.get_time():.4f} s without a divergence")
         signals = _until_first_non_finite(signals)
+    return finish_run(loop, signals, wall, context.get_time(), divergence)
+
+
+def finish_run(loop, signals: dict, wall: float, end_time: float,
+               divergence=None) -> SimulationResult:
+    """The :class:`SimulationResult` of a run from its signals (logged and derived): the
+    finite check, the metrics and the run's facts. Shared by :func:`simulate` and the
+    diagram-free twin (:mod:`stewart_fapc.loop.twin`); ``loop``: a :class:`ClosedLoop`, or
+    an object with the attributes read here (``scenario``, ``trajectory``,
+    ``controller.compensator``, ``controller.smc.controller``, ``engine.name``,
+    ``engine.time_step``). ``wall``: s of wall-clock time; ``end_time``: the simulated time
+    reached, s."""
+    scenario = loop.scenario
     for name, signal in signals.items():
         bad = ~np.isfinite(signal.values)
         if np.any(bad):
@@ -209,7 +222,7 @@ def simulate(scenario: schema.Scenario, duration: float | None = None,
         result_metrics = {"per_actuator": {key: [math.nan] * kinematics.NUM_LEGS
                                            for key in metrics.PER_ACTUATOR_KEYS},
                           **{key: math.nan for key in metrics.SUMMARY_KEYS}}
-    result_metrics["real_time_factor"] = context.get_time() / wall
+    result_metrics["real_time_factor"] = end_time / wall
     result_metrics["controller"] = scenario.controller
     result_metrics["compensator"] = loop.controller.compensator
     result_metrics["preset"] = scenario.preset

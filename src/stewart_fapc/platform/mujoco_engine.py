@@ -319,6 +319,29 @@ class MujocoPlatform(LeafSystem):
         for index, value in enumerate(self._pose_groups(pose, pose_velocity)):
             context.SetDiscreteState(index, value)
 
+    # ------------------------------------------------------------ context-free use
+    def reset_data(self, pose, pose_velocity=None) -> list[np.ndarray]:
+        """Put the scratch MjData at ``pose`` as :meth:`set_pose` does and return the discrete
+        state groups set_pose would set (plant_state, stroke, stroke_rate, stroke_acceleration,
+        mujoco, servo): the start of a run without a context (:mod:`stewart_fapc.loop.twin`,
+        which then steps :attr:`data` itself, as :meth:`_advance` does)."""
+        return self._pose_groups(pose, pose_velocity)
+
+    @property
+    def data(self) -> mujoco.MjData:
+        """The scratch MjData (one thread per system)."""
+        return self._data
+
+    @property
+    def slide_addresses(self) -> tuple[np.ndarray, np.ndarray]:
+        """(qpos, qvel) addresses of the six prismatic joints, leg order."""
+        return self._slide_q, self._slide_v
+
+    @property
+    def servo_period(self):
+        """The compiled period with the servo valve (:class:`MujocoServoPeriod`), or None."""
+        return self._servo_period if self.servo is not None else None
+
     def _own_context(self, context):
         try:
             self.ValidateContext(context)
