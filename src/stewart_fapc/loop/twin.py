@@ -38,6 +38,7 @@ the plant's period and a few copies.
 from __future__ import annotations
 
 import copy
+import threading
 import time
 from dataclasses import dataclass
 from types import SimpleNamespace
@@ -141,7 +142,7 @@ def simulate_twin(scenario: Scenario, duration: float | None = None) -> Simulati
     tick = TickController(control, scenario.controller, scenario.compensator, force_limit,
                           fan_ranges)
     kernel = TickKernel(tick, hold_reference=True)
-    platform = MujocoPlatform(scenario, h, validate=False)
+    platform = _platform(scenario, h)
     loop = TwinLoop(scenario, trajectory, platform.kinematics,
                     SimpleNamespace(compensator=scenario.compensator,
                                     smc=SimpleNamespace(controller=tick)),
@@ -157,6 +158,30 @@ def simulate_twin(scenario: Scenario, duration: float | None = None) -> Simulati
                                description=description)
     signals.update(derived_signals(loop, signals))
     return finish_run(loop, signals, wall, float(times[-1]), None)
+
+
+_CACHE = threading.local()  # per thread: the MujocoPlatforms of the last few plant models
+_CACHE_SIZE = 4
+
+
+def _platform(scenario, h) -> MujocoPlatform:
+    """The MuJoCo plant of ``scenario`` (valve actuation), reused from an earlier run of the
+    same plant model in this thread: everything it is built from (geometry, inertia,
+    actuator, plant, period) is the key, and :meth:`MujocoPlatform.reset_data` resets the
+    whole MjData (``mj_resetData``) and sets every coordinate of its kinematics context, so a
+    reused plant runs as a new one (the MJCF and the Drake kinematics plant cost about a
+    tenth of a run)."""
+    key = repr((scenario.geometry, scenario.inertia, scenario.actuator, scenario.plant, float(h)))
+    cache = getattr(_CACHE, "platforms", None)
+    if cache is None:
+        cache = _CACHE.platforms = {}
+    platform = cache.pop(key, None)
+    if platform is None:
+        platform = MujocoPlatform(scenario, h, validate=False)
+        while len(cache) >= _CACHE_SIZE:
+            cache.pop(next(iter(cache)))
+    cache[key] = platform  # the most recent last
+    return platform
 
 
 def _tick_count(duration: float, h: float) -> int:
@@ -254,8 +279,9 @@ def _run(scenario, h, reference, kernel, platform, trajectory):
         total = float(reduce(plant))
         if not abs(total) < limit:
             raise SimulationError(
-                f"twin of {scenario.controller}, {scenario.compensator}: MuJoCo diverged (NaN "
-                f"or huge qpos/qvel) in the period from t = {(k - 1) * h:.6g} s; inputs {valve}")
+                f"{_name(scenario)} failed at t = {(k - 1) * h:.4f} s: MujocoPlatform: MuJoCo "
+                f"diverged (NaN or huge qpos/qvel) in the period from t = {(k - 1) * h:.6g} s; "
+                f"inputs {valve}")
         stroke = row[s_at:s_at + n]
         if wired:
             measured = stroke
@@ -266,11 +292,17 @@ def _run(scenario, h, reference, kernel, platform, trajectory):
             next_state, force, held_values = kernel.step(state, measured, *reference(k * h), k,
                                                          None)
         except ValueError as error:
-            raise SimulationError(f"twin at t = {k * h:.4f} s: {error}") from error
+            raise SimulationError(f"{_name(scenario)} failed at t = {k * h:.4f} s: "
+                                  f"controller_digital_controller: {error}") from error
         state[:] = next_state
         twin_parts.dac(force, gain, dac_step, valve)
         _log(row, at, held_at, held_values, force, valve, measured, wired, servo, servo_state)
     return table, rows, ticks
+
+
+def _name(scenario) -> str:
+    return (f"simulation (twin) of stewart_fapc[{scenario.controller}, {scenario.compensator}, "
+            "mujoco]")
 
 
 def _log(row, at, held_at, held_values, force, valve, measured, wired, servo, servo_state):

@@ -38,10 +38,12 @@ VARIANTS = (
 ROW_KEYS = ("controller", "compensator", "preset") + SUMMARY_KEYS + ("real_time_factor",)
 
 
-def _run(scenario: schema.Scenario, keep_result: bool):
+def _run(scenario: schema.Scenario, keep_result: bool, run=None):
+    """(row, result or None) of one run; ``run``: the function that simulates it (default
+    :func:`~stewart_fapc.loop.simulation.simulate`; the ensemble's members use the twin)."""
     from stewart_fapc.loop.simulation import simulate
 
-    result = simulate(scenario)
+    result = (simulate if run is None else run)(scenario)
     row = {"controller": scenario.controller, "compensator": scenario.compensator,
            "preset": scenario.preset}
     row.update({key: result.metrics[key] for key in SUMMARY_KEYS})

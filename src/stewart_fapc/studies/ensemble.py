@@ -148,9 +148,14 @@ def column_claims(figures: dict) -> list:
     return combine(members)
 
 
-def run_tasks(tasks: list, jobs: int = 1, progress: bool = True, desc: str = "runs") -> list:
+def run_tasks(tasks: list, jobs: int = 1, progress: bool = True, desc: str = "runs",
+              twin: bool = True) -> list:
     """Simulate each (scenario, keep_result); returns (ablation row, run_figures, result or
-    None) per task, in order (worker processes with ``jobs`` > 1, as ablation.run_variants)."""
+    None) per task, in order (worker processes with ``jobs`` > 1, as ablation.run_variants).
+    ``twin``: a task whose result is not kept (an ensemble member) runs on the diagram-free
+    twin where it supports the scenario (:mod:`stewart_fapc.loop.twin`: the same figures and
+    row, bit for bit, at about half the CPU time); kept results (the nominal runs, whose
+    signals feed the figures) always run on the diagram."""
     from tqdm import tqdm
 
     bar = tqdm(total=len(tasks), desc=desc, disable=not progress, unit="run")
@@ -160,13 +165,13 @@ def run_tasks(tasks: list, jobs: int = 1, progress: bool = True, desc: str = "ru
 
         with reuse_validation():
             for task in tasks:
-                outputs.append(_task(*task))
+                outputs.append(_task(*task, twin))
                 bar.update()
     else:
         from joblib import Parallel, delayed
 
         for output in Parallel(n_jobs=jobs, return_as="generator")(
-                delayed(_task)(*task) for task in tasks):
+                delayed(_task)(*task, twin) for task in tasks):
             outputs.append(output)
             bar.update()
     bar.close()
@@ -176,7 +181,7 @@ def run_tasks(tasks: list, jobs: int = 1, progress: bool = True, desc: str = "ru
 _REUSE = None  # a worker process's reuse_validation block, entered by its first task
 
 
-def _task(scenario, keep_result: bool):
+def _task(scenario, keep_result: bool, twin: bool = True):
     """One run; a worker process checks each reference once (every variant and member of a
     scenario shares it: loop.trajectories.reuse_validation), for as long as it lives."""
     global _REUSE
@@ -188,7 +193,11 @@ def _task(scenario, keep_result: bool):
     if _REUSE is None and multiprocessing.parent_process() is not None:
         _REUSE = reuse_validation()
         _REUSE.__enter__()
-    row, result = ablation._run(scenario, True)
+    from stewart_fapc.loop import twin as twin_loop
+
+    run = twin_loop.simulate_twin if twin and not keep_result and twin_loop.supports(scenario) \
+        else None
+    row, result = ablation._run(scenario, True, run)
     return row, claims_module.run_figures(result), (result if keep_result else None)
 
 
