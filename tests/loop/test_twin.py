@@ -9,7 +9,7 @@ import pytest
 from stewart_fapc.config import schema
 from stewart_fapc.config.loader import load_scenario
 from stewart_fapc.config.variants import variant_scenario
-from stewart_fapc.loop import twin
+from stewart_fapc.loop import twin, twin_tick
 from stewart_fapc.loop.simulation import simulate
 from stewart_fapc.studies import ablation, claims, ensemble
 
@@ -152,3 +152,19 @@ def test_a_diverging_run_raises_as_the_diagram_does():
     assert type(mine.value).__name__ == type(diagram.value).__name__ == "SimulationError"
     # The same failure at the same time, with the same inputs.
     assert str(mine.value).split(" failed at ")[1] == str(diagram.value).split(" failed at ")[1]
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_the_python_loop_is_the_compiled_loop(name):
+    # The fallback where mj_step is not reachable from compiled code: the same numbers.
+    assert twin_tick.AVAILABLE  # (else both runs below would be the Python loop)
+    scenario = reproduction_scenario(name, "observer-smc", "fapc", member=2)
+    compiled = twin.simulate_twin(scenario, 0.5)
+    python = twin.simulate_twin(scenario, 0.5, loop="python")
+    for signal in compiled.signals:
+        assert np.array_equal(compiled[signal], python[signal]), signal
+
+
+def test_an_unknown_loop_is_refused():
+    with pytest.raises(ValueError, match="loop: unknown value 'numpy'"):
+        twin.simulate_twin(reproduction_scenario("simulation"), 0.1, loop="numpy")

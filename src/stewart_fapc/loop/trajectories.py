@@ -362,6 +362,11 @@ class TickTable:
         after = trajectory(self.times[ticks + 1:], check=False)
         self._x, self._v, self._a = (np.vstack(pair) for pair in zip(inside, after))
 
+    @property
+    def rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The table itself: (x_d, x_d', x_d''), each (ticks + 2, 6), row k at t_k (read only)."""
+        return self._x, self._v, self._a
+
     def __call__(self, t):
         if np.ndim(t) != 0:
             return self.trajectory(t)

@@ -50,8 +50,9 @@ from stewart_fapc.config import schema, validation
 from stewart_fapc.config.schema import Scenario, plant_time_step
 from stewart_fapc.control.blocks._common import initial_stroke_vector
 from stewart_fapc.control.laws.tick import TickController, check_combination
+from stewart_fapc.control.laws import tick_kernel_parts
 from stewart_fapc.control.laws.tick_kernel import TickKernel
-from stewart_fapc.loop import twin_parts
+from stewart_fapc.loop import twin_parts, twin_tick
 from stewart_fapc.loop.diagram import SIGNALS, controller_inputs, offset_pose
 from stewart_fapc.loop.results import Signal, SimulationResult
 from stewart_fapc.loop.sensors import unit_noise
@@ -59,7 +60,8 @@ from stewart_fapc.loop.simulation import SimulationError, derived_signals, finis
 from stewart_fapc.platform.kinematics import NUM_LEGS
 from stewart_fapc.platform.mujoco_engine import MujocoPlatform
 
-CONTROLLERS = ("observer-smc", "conventional-smc")  # the fused tick kernel's, without baselines
+CONTROLLERS = ("observer-smc", "conventional-smc")
+LOOPS = ("compiled", "python")  # the fused tick kernel's, without baselines
 _OFF = (("feedforward", "none"), ("delay_compensation", "none"))
 
 
@@ -126,9 +128,15 @@ def _layout(signal_sizes: dict) -> tuple[dict, int]:
     return {name: value for name, value in rows.items() if name in signal_sizes}, total
 
 
-def simulate_twin(scenario: Scenario, duration: float | None = None) -> SimulationResult:
+def simulate_twin(scenario: Scenario, duration: float | None = None,
+                  loop: str = "compiled") -> SimulationResult:
     """``simulate(scenario, duration)`` without Drake's Simulator (module docstring): the same
-    result for a supported scenario, :class:`TwinUnsupported` naming the field otherwise."""
+    result for a supported scenario, :class:`TwinUnsupported` naming the field otherwise.
+    ``loop``: "compiled" (two compiled calls per tick, :mod:`~stewart_fapc.loop.twin_tick`;
+    the Python loop where ``mj_step`` is not reachable from compiled code) or "python" (the
+    Python loop of :mod:`~stewart_fapc.loop.twin_parts`; the same numbers)."""
+    if loop not in LOOPS:
+        raise ValueError(f"loop: unknown value {loop!r}; choose one of {list(LOOPS)}")
     reason = unsupported(scenario)
     if reason is not None:
         raise TwinUnsupported(reason)
@@ -143,12 +151,12 @@ def simulate_twin(scenario: Scenario, duration: float | None = None) -> Simulati
                           fan_ranges)
     kernel = TickKernel(tick, hold_reference=True)
     platform = _platform(scenario, h)
-    loop = TwinLoop(scenario, trajectory, platform.kinematics,
-                    SimpleNamespace(compensator=scenario.compensator,
-                                    smc=SimpleNamespace(controller=tick)),
-                    SimpleNamespace(name="mujoco", time_step=plant_time_step(scenario)))
+    parts = TwinLoop(scenario, trajectory, platform.kinematics,
+                     SimpleNamespace(compensator=scenario.compensator,
+                                     smc=SimpleNamespace(controller=tick)),
+                     SimpleNamespace(name="mujoco", time_step=plant_time_step(scenario)))
     start = time.perf_counter()
-    table, rows, ticks = _run(scenario, h, reference, kernel, platform, trajectory)
+    table, rows, ticks = _run(scenario, h, reference, kernel, platform, trajectory, loop)
     wall = time.perf_counter() - start
     times = h * np.arange(ticks + 1)
     signals = {}
@@ -156,8 +164,8 @@ def simulate_twin(scenario: Scenario, duration: float | None = None) -> Simulati
         unit, description = SIGNALS.get(name, ("", ""))
         signals[name] = Signal(times=times.copy(), values=table[:, begin:end], unit=unit,
                                description=description)
-    signals.update(derived_signals(loop, signals))
-    return finish_run(loop, signals, wall, float(times[-1]), None)
+    signals.update(derived_signals(parts, signals))
+    return finish_run(parts, signals, wall, float(times[-1]), None)
 
 
 _CACHE = threading.local()  # per thread: the MujocoPlatforms of the last few plant models
@@ -194,8 +202,10 @@ def _tick_count(duration: float, h: float) -> int:
     return n
 
 
-def _run(scenario, h, reference, kernel, platform, trajectory):
-    """The loop of ticks (module docstring); returns (table, rows, N)."""
+def _run(scenario, h, reference, kernel, platform, trajectory, loop="compiled"):
+    """The loop of ticks (module docstring); returns (table, rows, N). ``loop``: "compiled"
+    (:mod:`~stewart_fapc.loop.twin_tick`, where it is available) or "python" (a Python loop
+    of compiled parts, :mod:`~stewart_fapc.loop.twin_parts`: the same numbers)."""
     sensors, actuator = scenario.sensors, scenario.actuator
     n = NUM_LEGS
     wired = sensors.stroke_noise == 0 and sensors.stroke_resolution == 0 \
@@ -254,6 +264,10 @@ def _run(scenario, h, reference, kernel, platform, trajectory):
     state = kernel.controller.get_state()
     state.setflags(write=False)
     gain, dac_step = 1.0 / float(actuator.spool_constant), float(sensors.dac_resolution)
+    if loop == "compiled" and twin_tick.AVAILABLE and (servo is None or servo.loop == "compiled"):
+        _run_compiled(scenario, h, ticks, reference, kernel, platform, table, rows, state, noise,
+                      samples, servo_state, wired, gain, dac_step)
+        return table, rows, ticks
     next_state, force, held_values = kernel.step(state, initial_stroke_vector(measured, n),
                                                  *reference(0.0), 0, None)
     state = np.array(next_state)
@@ -298,6 +312,78 @@ def _run(scenario, h, reference, kernel, platform, trajectory):
         twin_parts.dac(force, gain, dac_step, valve)
         _log(row, at, held_at, held_values, force, valve, measured, wired, servo, servo_state)
     return table, rows, ticks
+
+
+def _run_compiled(scenario, h, ticks, reference, kernel, platform, table, rows, state, noise,
+                  samples, servo_state, wired, gain, dac_step) -> None:
+    """Ticks 0 .. N in two compiled calls each (:mod:`~stewart_fapc.loop.twin_tick`); row 0's
+    plant columns are already in ``table``."""
+    n, tick = NUM_LEGS, twin_tick
+    fan, conventional = bool(kernel._flags[tick_kernel_parts._FAN]), kernel.conventional
+    state_map, data, servo = platform.state_map, platform.data, platform.servo_period
+    at = np.array([rows[name][0] if name in rows else (
+        rows["desired_stroke"][0] - kernel.held_slices["desired_stroke"][0] if name == "held"
+        else -1) for name in tick.AT], dtype=np.int64)
+    config = np.array([platform.steps_per_period, servo is not None, wired,
+                       int(scenario.sensors.delay_ticks), fan, conventional,
+                       platform.num_positions, state_map._quaternion.start,
+                       state_map._drake_angular.start,
+                       kernel._flags[tick_kernel_parts._XH]], dtype=np.int64)
+    memberships = kernel._memberships
+    if fan:
+        ranges, ratios, centres, widths, exponent, _ = kernel._bell
+        ranges = np.ascontiguousarray(np.broadcast_to(ranges, (2, n)), dtype=float)
+    else:
+        ranges, ratios = np.ones((2, n)), np.zeros((2, n))
+        centres, widths = np.zeros(memberships.shape), np.ones(memberships.shape)
+    slide_q, slide_v = (np.ascontiguousarray(a, dtype=np.int64) for a in platform.slide_addresses)
+    if servo is not None:
+        servo_c, servo_gain, servo_ff = servo.constants, servo.gain, servo.feedforward
+    else:
+        servo_c, servo_gain, servo_ff = np.zeros(1), np.empty(0), np.zeros(n)
+    servo_state = np.array(servo_state, dtype=float)
+    servo_out, rate_before, omega = np.empty(servo_state.shape[0]), np.empty(n), np.empty(3)
+    xd, vd, ad = reference.rows
+    measured, valve = np.empty(n), np.empty(n)
+    state = np.array(state, dtype=float)
+    resolution = float(scenario.sensors.stroke_resolution)
+    model, address = platform.model._address, data._address
+    qpos, qvel, ctrl = data.qpos, data.qvel, data.ctrl
+    q_perm = np.ascontiguousarray(state_map._q_perm, dtype=np.int64)
+    v_perm = np.ascontiguousarray(state_map._v_perm, dtype=np.int64)
+    buffers = (kernel._scalars, kernel._per_actuator, kernel._flags, kernel._slots, kernel._state,
+               kernel._force, kernel._held, kernel._feedforward, kernel._estimate)
+    plant_at, nx = rows["plant_state"][0], platform.num_positions + platform.num_velocities
+    limit, reduce, power = mujoco.mjMAXVAL, np.add.reduce, np.power
+    if servo is not None:  # row 0's hydraulic signals: the valve at rest (later rows: ADVANCE)
+        row = table[0]
+        row[at[tick._SPOOL]:at[tick._SPOOL] + n] = servo_state[0:n]
+        row[at[tick._PRESSURES]:at[tick._PRESSURES] + 2 * n] = servo_state[2 * n:4 * n]
+        row[at[tick._FLAGS]:at[tick._FLAGS] + 2 * n] = servo_state[4 * n:6 * n]
+    tick.sense(0, config, at, table, noise, resolution, samples, measured, state, ratios,
+               ranges, centres, widths, memberships)
+    for k in range(ticks + 1):
+        if k:
+            tick.ADVANCE(k, model, address, config, at, valve, table, qpos, qvel, ctrl, slide_q,
+                         slide_v, q_perm, v_perm, platform.time_step, omega, rate_before,
+                         servo_state, servo_out, servo_c, servo_gain, servo_ff, noise,
+                         resolution, samples, measured, state, ratios, ranges, centres, widths,
+                         memberships)
+            if not abs(float(reduce(table[k, plant_at:plant_at + nx]))) < limit:
+                raise SimulationError(
+                    f"{_name(scenario)} failed at t = {(k - 1) * h:.4f} s: MujocoPlatform: "
+                    f"MuJoCo diverged (NaN or huge qpos/qvel) in the period from t = "
+                    f"{(k - 1) * h:.6g} s; inputs {valve}")
+        if fan:
+            power(memberships, exponent, out=memberships)
+        status = tick.control(k, config, at, table, state, measured, xd, vd, ad, memberships,
+                              *buffers, gain, dac_step, valve)
+        if status != tick.OK:
+            try:
+                kernel._raise(status, measured, xd[k], vd[k], ad[k], k, kernel._feedforward)
+            except ValueError as error:
+                raise SimulationError(f"{_name(scenario)} failed at t = {k * h:.4f} s: "
+                                      f"controller_digital_controller: {error}") from error
 
 
 def _name(scenario) -> str:

@@ -1,0 +1,173 @@
+"""The twin's tick in two compiled calls (:mod:`stewart_fapc.loop.twin`), bit-identical.
+
+Per tick k >= 1 the twin calls :func:`advance` (the plant's period from t_{k-1} under
+U_A[k-1], as :meth:`~stewart_fapc.platform.mujoco_engine.MujocoPlatform._advance`; the
+tick's outputs and the Drake-order plant state of
+:meth:`~stewart_fapc.platform.mujoco_engine.MujocoStateMap.to_plant_state` into log row k;
+the LVDT's sample of tick k (:meth:`~stewart_fapc.loop.sensors.StrokeSensor.measure`);
+the FAN bells' first part from the controller state), then numpy's ``power`` for the
+bells, then :func:`control` (the bells' last part, the fused controller's tick, the DAC,
+the log row). Design note §12's order: sample, tick, DAC, log, plant step.
+
+Every operation is the one of the diagram's code, in its order: ``mj_step``,
+``mju_rotVecQuat`` (the C functions the Python binding calls, as Numba external
+functions), the servo valve's compiled period
+(:mod:`stewart_fapc.platform.mujoco_servo`), the tick kernel's own compiled tick functions
+on its own buffers (:mod:`stewart_fapc.control.laws.tick_kernel`), and one IEEE
+operation per element where the diagram calls numpy (``x / X`` and the clip of the
+bells, ``rint`` for ``np.round``). The bells' ``power`` stays numpy's, on the kernel's
+own arrays, as in ``TickKernel._bells`` (numpy's ``power`` may be a SIMD routine whose last
+bit differs from the C library's ``pow`` that compiled code calls).
+
+:data:`AVAILABLE` is False where ``mj_step`` is not reachable from compiled code; the
+twin then runs its Python loop (:mod:`stewart_fapc.loop.twin_parts`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stewart_fapc.control.laws.tick_kernel import _conventional_tick, _observer_tick
+from stewart_fapc.control.laws.tick_kernel_parts import _OK
+from stewart_fapc.platform.actuators.servo_valve_kernel import compiled
+from stewart_fapc.platform.mujoco_servo import _PERIOD, mj_step
+
+AVAILABLE = mj_step is not None and _PERIOD is not None
+OK = _OK
+# Offsets in the log row (``at``), in this order.
+AT = ("true_stroke", "true_rate", "stroke_acceleration", "plant_state", "measured_stroke",
+      "valve_command", "control_force", "held", "spool_position", "chamber_pressures",
+      "valve_flags")
+(_STROKE, _RATE, _ACCELERATION, _PLANT, _MEASURED, _VALVE, _FORCE, _HELD, _SPOOL,
+ _PRESSURES, _FLAGS) = range(len(AT))
+# ``config``: integers of the run, in this order.
+CONFIG = ("steps", "servo", "wired", "delay", "fan", "conventional", "num_positions",
+          "quaternion", "angular", "xh")
+_STEPS, _SERVO, _WIRED, _DELAY, _FAN, _CONVENTIONAL, _NQ, _QUATERNION, _ANGULAR, _XH = range(
+    len(CONFIG))
+
+if AVAILABLE:
+    from numba import types
+
+    # (mujoco_servo has made the MuJoCo library's symbols visible to Numba's linker.)
+    mju_rotVecQuat = types.ExternalFunction(  # noqa: N816 (MuJoCo's name)
+        "mju_rotVecQuat", types.void(types.intp, types.intp, types.intp))
+
+
+def _advance(k, model, data, config, at, valve, table, qpos, qvel, ctrl, slide_q, slide_v,
+             q_perm, v_perm, dt, omega, rate_before, servo_state, servo_out, servo_c,
+             servo_gain, servo_ff, noise, resolution, samples, measured, state, ratios, ranges,
+             centres, widths, memberships):
+    """Plant period k - 1 -> row k, the LVDT's sample k, the bells' part before ``power``."""
+    n = valve.shape[0]
+    row = table[k]
+    steps = config[_STEPS]
+    if config[_SERVO]:
+        _PERIOD(model, data, steps, servo_state, valve, servo_gain, servo_ff, slide_q, slide_v,
+                qpos, qvel, ctrl, servo_c, servo_out, rate_before)
+        for i in range(servo_state.shape[0]):
+            servo_state[i] = servo_out[i]
+        for i in range(n):  # MujocoPlatform's hydraulic ports: slices of the valve state
+            row[at[_SPOOL] + i] = servo_state[i]
+        for i in range(2 * n):
+            row[at[_PRESSURES] + i] = servo_state[2 * n + i]
+            row[at[_FLAGS] + i] = servo_state[4 * n + i]
+    else:
+        for i in range(n):
+            ctrl[i] = valve[i]
+        for _ in range(steps - 1):
+            mj_step(model, data)
+        for i in range(n):
+            rate_before[i] = qvel[slide_v[i]]
+        mj_step(model, data)
+    for i in range(n):
+        row[at[_STROKE] + i] = qpos[slide_q[i]]
+        rate = qvel[slide_v[i]]
+        row[at[_RATE] + i] = rate
+        row[at[_ACCELERATION] + i] = (rate - rate_before[i]) / dt
+    plant, nq = at[_PLANT], config[_NQ]
+    for i in range(nq):
+        row[plant + i] = qpos[q_perm[i]]
+    for i in range(v_perm.shape[0]):
+        row[plant + nq + i] = qvel[v_perm[i]]
+    angular = plant + config[_ANGULAR]  # omega_W = R_WP omega_P, MuJoCo's own function
+    # (config[angular]: where omega starts in [q; v])
+    mju_rotVecQuat(omega.ctypes.data, row[angular:].ctypes.data,
+                   qpos[config[_QUATERNION]:].ctypes.data)
+    for i in range(3):
+        row[angular + i] = omega[i]
+    sense(k, config, at, table, noise, resolution, samples, measured, state, ratios, ranges,
+          centres, widths, memberships)
+
+
+@compiled
+def sense(k, config, at, table, noise, resolution, samples, measured, state, ratios, ranges,
+          centres, widths, memberships):
+    """The LVDT's sample of tick k (delayed by ``config[delay]`` ticks; a wire when ideal) and,
+    with the FAN, the bells before ``power``: |(clip(x^ / X) - c) / a| (TickKernel._bells)."""
+    n = measured.shape[0]
+    row = table[k]
+    if config[_WIRED]:
+        for i in range(n):
+            measured[i] = row[at[_STROKE] + i]
+    else:
+        for i in range(n):
+            x = row[at[_STROKE] + i] + noise[k, i]
+            samples[k, i] = x if resolution <= 0.0 else resolution * np.rint(x / resolution)
+        j = max(k - config[_DELAY], 0)
+        for i in range(n):
+            measured[i] = samples[j, i]
+            row[at[_MEASURED] + i] = measured[i]
+    if config[_FAN]:
+        start = config[_XH]
+        for a in range(2):
+            for i in range(n):
+                r = state[start + a * n + i] / ranges[a, i]
+                if r < -1.0:
+                    r = -1.0
+                if r > 1.0:
+                    r = 1.0
+                ratios[a, i] = r
+                for m in range(memberships.shape[2]):
+                    memberships[a, i, m] = abs((r - centres[a, i, m]) / widths[a, i, m])
+
+
+ADVANCE = compiled(_advance) if AVAILABLE else None
+
+
+@compiled
+def control(k, config, at, table, state, measured, xd, vd, ad, memberships, scalars,
+            per_actuator, flags, slots, next_state, force, held, feedforward, estimate, gain,
+            dac_step, valve):
+    """The bells after ``power`` (1 / (1 + m)), the controller's tick k (the kernel's own
+    compiled tick), the DAC (ValveDriver.convert), row k's controller columns. Returns the
+    kernel's status (:data:`OK`, else the caller raises as ``TickKernel.step``)."""
+    n = measured.shape[0]
+    if config[_FAN]:
+        for a in range(memberships.shape[0]):
+            for i in range(memberships.shape[1]):
+                for m in range(memberships.shape[2]):
+                    memberships[a, i, m] = 1.0 / (1.0 + memberships[a, i, m])
+    if config[_CONVENTIONAL]:
+        status = _conventional_tick(state, measured, xd[k], vd[k], ad[k], scalars, per_actuator,
+                                    flags, slots, next_state, force, held, feedforward, estimate)
+    else:
+        status = _observer_tick(state, measured, xd[k], vd[k], ad[k], memberships, scalars,
+                                per_actuator, flags, slots, next_state, force, held,
+                                feedforward, estimate)
+    if status != OK:
+        return status
+    for i in range(state.shape[0]):
+        state[i] = next_state[i]
+    row = table[k]
+    for i in range(n):
+        u = gain * force[i]
+        valve[i] = u if dac_step <= 0.0 else dac_step * np.rint(u / dac_step)
+        row[at[_FORCE] + i] = force[i]
+        row[at[_VALVE] + i] = valve[i]
+    for i in range(held.shape[0]):
+        row[at[_HELD] + i] = held[i]
+    return OK
+
+
+__all__ = ["ADVANCE", "AT", "AVAILABLE", "CONFIG", "OK", "control", "sense"]
