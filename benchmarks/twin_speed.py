@@ -7,7 +7,8 @@ variant each), the CPU seconds of one ``--duration`` s run through
 through :func:`stewart_fapc.loop.twin.simulate_twin`, whole calls (build, loop and
 post-processing), in one process, alternating, best of ``--repeats``; the ratio
 simulate / twin, and that both gave the same figures (``claims.run_figures``). With
-``--profile``, the share of the twin's CPU time in ``mj_step`` and its top functions
+``--profile``, the share of the twin's CPU time in its compiled plant period (``mj_step``
+and the few copies around it) and its top functions
 (cProfile, one run of the first case). Inside ``reuse_validation`` (as the reproduction's
 ``ensemble.run_tasks``): each reference is checked once per process.
 
@@ -65,14 +66,15 @@ def profile(scenario, duration) -> dict:
     total = stats.total_tt
     rows = sorted(((value[2], f"{key[0].split('/')[-1]}:{key[1]}({key[2]})")
                    for key, value in stats.stats.items()), reverse=True)
+    # The compiled plant period (mj_step, plus the few copies, the plant state and the LVDT
+    # sample it writes): twin_tick._advance (loop "compiled") or the Python loop's periods.
     mj_step = sum(value[2] for key, value in stats.stats.items()
-                  if "mj_step" in key[2] or "_linear_period" in key[2]
-                  or "advance" == key[2])
+                  if key[2] in ("_advance", "_linear_period", "advance", "mj_step"))
     text = io.StringIO()
     pstats.Stats(profiler, stream=text).sort_stats("tottime").print_stats(15)
     print(text.getvalue())
-    return {"profiled_cpu_s": total, "mujoco_period_s": mj_step,
-            "mujoco_share": mj_step / total,
+    return {"profiled_cpu_s": total, "plant_period_s": mj_step,
+            "plant_period_share": mj_step / total,
             "top_tottime": [{"function": name, "tottime_s": t} for t, name in rows[:15]]}
 
 
@@ -108,7 +110,8 @@ def main(argv=None):
         report = {"duration_s": args.duration, "repeats": args.repeats, "runs": rows}
         if args.profile:
             report["profile"] = profile(scenario_of(*CASES[0]), args.duration)
-            print(f"mujoco share of the twin: {report['profile']['mujoco_share']:.2f}")
+            print(f"plant period (mj_step) share of the twin: "
+                  f"{report['profile']['plant_period_share']:.2f}")
     if args.json:
         atomic_write_text(args.json, json.dumps(report, indent=2) + "\n")
     return report

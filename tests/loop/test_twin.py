@@ -9,7 +9,7 @@ import pytest
 from stewart_fapc.config import schema
 from stewart_fapc.config.loader import load_scenario
 from stewart_fapc.config.variants import variant_scenario
-from stewart_fapc.loop import twin, twin_tick
+from stewart_fapc.loop import twin, twin_parts, twin_tick
 from stewart_fapc.loop.simulation import simulate
 from stewart_fapc.studies import ablation, claims, ensemble
 
@@ -155,11 +155,16 @@ def test_a_diverging_run_raises_as_the_diagram_does():
 
 
 @pytest.mark.parametrize("name", SCENARIOS)
-def test_the_python_loop_is_the_compiled_loop(name):
+def test_the_python_loop_is_the_compiled_loop(name, monkeypatch):
     # The fallback where mj_step is not reachable from compiled code: the same numbers.
-    assert twin_tick.AVAILABLE  # (else both runs below would be the Python loop)
+    assert twin_tick.AVAILABLE
     scenario = reproduction_scenario(name, "observer-smc", "fapc", member=2)
-    compiled = twin.simulate_twin(scenario, 0.5)
+    run_python = twin_parts.run_python
+    with monkeypatch.context() as patch:  # the compiled loop runs, not the fallback
+        patch.setattr(twin_parts, "run_python", None)
+        compiled = twin.simulate_twin(scenario, 0.5)
+    monkeypatch.setattr(twin_tick, "run", None)
+    assert twin_parts.run_python is run_python
     python = twin.simulate_twin(scenario, 0.5, loop="python")
     for signal in compiled.signals:
         assert np.array_equal(compiled[signal], python[signal]), signal

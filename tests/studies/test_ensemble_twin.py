@@ -52,9 +52,11 @@ def test_members_through_run_tasks_are_the_same_with_and_without_the_twin(monkey
         assert same({k: v for k, v in row.items() if k != "real_time_factor"},
                     {k: v for k, v in row_d.items() if k != "real_time_factor"})
     # The verdicts of the claims from these members are the same, too.
-    assert [c.holds for c in claims.judge_claims(dict(zip(
-        claims.CLAIM_VARIANTS, [o[1] for o in on_twin[:5]])))] == [c.holds for c in claims.judge_claims(
-            dict(zip(claims.CLAIM_VARIANTS, [o[1] for o in on_diagram[:5]])))]
+    def verdicts(outputs):
+        return [(c.holds, c.margin) for c in claims.judge_claims(
+            dict(zip(claims.CLAIM_VARIANTS, [o[1] for o in outputs[:5]])))]
+
+    assert verdicts(on_twin) == verdicts(on_diagram)
 
 
 def test_kept_runs_and_unsupported_members_stay_on_the_diagram(monkeypatch):

@@ -43,25 +43,23 @@ import time
 from dataclasses import dataclass
 from types import SimpleNamespace
 
-import mujoco
 import numpy as np
 
 from stewart_fapc.config import schema, validation
 from stewart_fapc.config.schema import Scenario, plant_time_step
 from stewart_fapc.control.blocks._common import initial_stroke_vector
 from stewart_fapc.control.laws.tick import TickController, check_combination
-from stewart_fapc.control.laws import tick_kernel_parts
 from stewart_fapc.control.laws.tick_kernel import TickKernel
 from stewart_fapc.loop import twin_parts, twin_tick
 from stewart_fapc.loop.diagram import SIGNALS, controller_inputs, offset_pose
 from stewart_fapc.loop.results import Signal, SimulationResult
 from stewart_fapc.loop.sensors import unit_noise
-from stewart_fapc.loop.simulation import SimulationError, derived_signals, finish_run
+from stewart_fapc.loop.simulation import derived_signals, finish_run
 from stewart_fapc.platform.kinematics import NUM_LEGS
 from stewart_fapc.platform.mujoco_engine import MujocoPlatform
 
-CONTROLLERS = ("observer-smc", "conventional-smc")
-LOOPS = ("compiled", "python")  # the fused tick kernel's, without baselines
+CONTROLLERS = ("observer-smc", "conventional-smc")  # the fused tick kernel's, without baselines
+LOOPS = ("compiled", "python")  # simulate_twin's loops (the same numbers)
 _OFF = (("feedforward", "none"), ("delay_compensation", "none"))
 
 
@@ -92,7 +90,8 @@ def unsupported(scenario: Scenario) -> str | None:
     control = scenario.control
     for name, off in _OFF:
         if getattr(control, name, off) != off:
-            return f"twin: control.{name} {getattr(control, name)!r} is not supported ({off!r} only)"
+            return (f"twin: control.{name} {getattr(control, name)!r} is not supported "
+                    f"({off!r} only)")
     method = getattr(getattr(control, "payload_estimate", None), "method", "none")
     if method != "none":
         return f"twin: control.payload_estimate.method {method!r} is not supported ('none' only)"
@@ -265,143 +264,17 @@ def _run(scenario, h, reference, kernel, platform, trajectory, loop="compiled"):
     state.setflags(write=False)
     gain, dac_step = 1.0 / float(actuator.spool_constant), float(sensors.dac_resolution)
     if loop == "compiled" and twin_tick.AVAILABLE and (servo is None or servo.loop == "compiled"):
-        _run_compiled(scenario, h, ticks, reference, kernel, platform, table, rows, state, noise,
-                      samples, servo_state, wired, gain, dac_step)
+        twin_tick.run(scenario, h, ticks, reference, kernel, platform, table, rows, state, noise,
+                      samples, servo_state, wired, gain, dac_step, _name(scenario))
         return table, rows, ticks
-    next_state, force, held_values = kernel.step(state, initial_stroke_vector(measured, n),
-                                                 *reference(0.0), 0, None)
-    state = np.array(next_state)
-    valve = np.empty(n)
-    twin_parts.dac(force, gain, dac_step, valve)
-    _log(row, at, held_at, held_values, force, valve, measured, wired, servo, servo_state)
-    step = twin_parts.linear_period if twin_parts.COMPILED else twin_parts.linear_period_python
-    s_at, r_at, a_at = at["true_stroke"], at["true_rate"], at["stroke_acceleration"]
-    state_map, data = platform.state_map, platform.data
-    limit = mujoco.mjMAXVAL
-    reduce = np.add.reduce
-    for k in range(1, ticks + 1):
-        row = table[k]
-        if servo is None:
-            step(platform, valve, row, s_at, r_at, a_at)
-        else:
-            servo_state, rate_before = servo.advance(servo_state, valve,
-                                                     platform.steps_per_period)
-            twin_parts.write_outputs(data.qpos, data.qvel, *platform.slide_addresses,
-                                     rate_before, platform.time_step, row, s_at, r_at, a_at)
-        plant = row[plant_at:plant_at + nx]
-        state_map.to_plant_state(data.qpos, data.qvel, plant)
-        total = float(reduce(plant))
-        if not abs(total) < limit:
-            raise SimulationError(
-                f"{_name(scenario)} failed at t = {(k - 1) * h:.4f} s: MujocoPlatform: MuJoCo "
-                f"diverged (NaN or huge qpos/qvel) in the period from t = {(k - 1) * h:.6g} s; "
-                f"inputs {valve}")
-        stroke = row[s_at:s_at + n]
-        if wired:
-            measured = stroke
-        else:
-            twin_parts.sensor_sample(stroke, noise[k], resolution, samples[k])
-            measured = samples[max(k - delay, 0)]
-        try:
-            next_state, force, held_values = kernel.step(state, measured, *reference(k * h), k,
-                                                         None)
-        except ValueError as error:
-            raise SimulationError(f"{_name(scenario)} failed at t = {k * h:.4f} s: "
-                                  f"controller_digital_controller: {error}") from error
-        state[:] = next_state
-        twin_parts.dac(force, gain, dac_step, valve)
-        _log(row, at, held_at, held_values, force, valve, measured, wired, servo, servo_state)
+    twin_parts.run_python(scenario, h, ticks, reference, kernel, platform, table, rows, state,
+                          noise, samples, servo_state, wired, gain, dac_step, _name(scenario))
     return table, rows, ticks
-
-
-def _run_compiled(scenario, h, ticks, reference, kernel, platform, table, rows, state, noise,
-                  samples, servo_state, wired, gain, dac_step) -> None:
-    """Ticks 0 .. N in two compiled calls each (:mod:`~stewart_fapc.loop.twin_tick`); row 0's
-    plant columns are already in ``table``."""
-    n, tick = NUM_LEGS, twin_tick
-    fan, conventional = bool(kernel._flags[tick_kernel_parts._FAN]), kernel.conventional
-    state_map, data, servo = platform.state_map, platform.data, platform.servo_period
-    at = np.array([rows[name][0] if name in rows else (
-        rows["desired_stroke"][0] - kernel.held_slices["desired_stroke"][0] if name == "held"
-        else -1) for name in tick.AT], dtype=np.int64)
-    config = np.array([platform.steps_per_period, servo is not None, wired,
-                       int(scenario.sensors.delay_ticks), fan, conventional,
-                       platform.num_positions, state_map._quaternion.start,
-                       state_map._drake_angular.start,
-                       kernel._flags[tick_kernel_parts._XH]], dtype=np.int64)
-    memberships = kernel._memberships
-    if fan:
-        ranges, ratios, centres, widths, exponent, _ = kernel._bell
-        ranges = np.ascontiguousarray(np.broadcast_to(ranges, (2, n)), dtype=float)
-    else:
-        ranges, ratios = np.ones((2, n)), np.zeros((2, n))
-        centres, widths = np.zeros(memberships.shape), np.ones(memberships.shape)
-    slide_q, slide_v = (np.ascontiguousarray(a, dtype=np.int64) for a in platform.slide_addresses)
-    if servo is not None:
-        servo_c, servo_gain, servo_ff = servo.constants, servo.gain, servo.feedforward
-    else:
-        servo_c, servo_gain, servo_ff = np.zeros(1), np.empty(0), np.zeros(n)
-    servo_state = np.array(servo_state, dtype=float)
-    servo_out, rate_before, omega = np.empty(servo_state.shape[0]), np.empty(n), np.empty(3)
-    xd, vd, ad = reference.rows
-    measured, valve = np.empty(n), np.empty(n)
-    state = np.array(state, dtype=float)
-    resolution = float(scenario.sensors.stroke_resolution)
-    model, address = platform.model._address, data._address
-    qpos, qvel, ctrl = data.qpos, data.qvel, data.ctrl
-    q_perm = np.ascontiguousarray(state_map._q_perm, dtype=np.int64)
-    v_perm = np.ascontiguousarray(state_map._v_perm, dtype=np.int64)
-    buffers = (kernel._scalars, kernel._per_actuator, kernel._flags, kernel._slots, kernel._state,
-               kernel._force, kernel._held, kernel._feedforward, kernel._estimate)
-    plant_at, nx = rows["plant_state"][0], platform.num_positions + platform.num_velocities
-    limit, reduce, power = mujoco.mjMAXVAL, np.add.reduce, np.power
-    if servo is not None:  # row 0's hydraulic signals: the valve at rest (later rows: ADVANCE)
-        row = table[0]
-        row[at[tick._SPOOL]:at[tick._SPOOL] + n] = servo_state[0:n]
-        row[at[tick._PRESSURES]:at[tick._PRESSURES] + 2 * n] = servo_state[2 * n:4 * n]
-        row[at[tick._FLAGS]:at[tick._FLAGS] + 2 * n] = servo_state[4 * n:6 * n]
-    tick.sense(0, config, at, table, noise, resolution, samples, measured, state, ratios,
-               ranges, centres, widths, memberships)
-    for k in range(ticks + 1):
-        if k:
-            tick.ADVANCE(k, model, address, config, at, valve, table, qpos, qvel, ctrl, slide_q,
-                         slide_v, q_perm, v_perm, platform.time_step, omega, rate_before,
-                         servo_state, servo_out, servo_c, servo_gain, servo_ff, noise,
-                         resolution, samples, measured, state, ratios, ranges, centres, widths,
-                         memberships)
-            if not abs(float(reduce(table[k, plant_at:plant_at + nx]))) < limit:
-                raise SimulationError(
-                    f"{_name(scenario)} failed at t = {(k - 1) * h:.4f} s: MujocoPlatform: "
-                    f"MuJoCo diverged (NaN or huge qpos/qvel) in the period from t = "
-                    f"{(k - 1) * h:.6g} s; inputs {valve}")
-        if fan:
-            power(memberships, exponent, out=memberships)
-        status = tick.control(k, config, at, table, state, measured, xd, vd, ad, memberships,
-                              *buffers, gain, dac_step, valve)
-        if status != tick.OK:
-            try:
-                kernel._raise(status, measured, xd[k], vd[k], ad[k], k, kernel._feedforward)
-            except ValueError as error:
-                raise SimulationError(f"{_name(scenario)} failed at t = {k * h:.4f} s: "
-                                      f"controller_digital_controller: {error}") from error
 
 
 def _name(scenario) -> str:
     return (f"simulation (twin) of stewart_fapc[{scenario.controller}, {scenario.compensator}, "
             "mujoco]")
-
-
-def _log(row, at, held_at, held_values, force, valve, measured, wired, servo, servo_state):
-    n = NUM_LEGS
-    row[held_at:held_at + held_values.shape[0]] = held_values
-    row[at["control_force"]:at["control_force"] + n] = force
-    row[at["valve_command"]:at["valve_command"] + n] = valve
-    if not wired:
-        row[at["measured_stroke"]:at["measured_stroke"] + n] = measured
-    if servo is not None:
-        row[at["spool_position"]:at["spool_position"] + n] = servo_state[0:n]
-        row[at["chamber_pressures"]:at["chamber_pressures"] + 2 * n] = servo_state[2 * n:4 * n]
-        row[at["valve_flags"]:at["valve_flags"] + 2 * n] = servo_state[4 * n:6 * n]
 
 
 __all__ = ["CONTROLLERS", "TwinLoop", "TwinUnsupported", "simulate_twin", "supports",

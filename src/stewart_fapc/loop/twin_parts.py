@@ -27,7 +27,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from stewart_fapc.loop.simulation import SimulationError
 from stewart_fapc.platform.actuators.servo_valve_kernel import compiled
+from stewart_fapc.platform.kinematics import NUM_LEGS
 from stewart_fapc.platform.mujoco_servo import mj_step
 
 COMPILED = mj_step is not None
@@ -105,5 +107,76 @@ def dac(force, gain, resolution, out):
         out[i] = x if resolution <= 0.0 else resolution * np.rint(x / resolution)
 
 
-__all__ = ["COMPILED", "dac", "linear_period", "linear_period_python", "sensor_sample",
-           "write_outputs"]
+def run_python(scenario, h, ticks, reference, kernel, platform, table, rows, state, noise,
+               samples, servo_state, wired, gain, dac_step, name) -> None:
+    """Ticks 0 .. N of :mod:`stewart_fapc.loop.twin` as a Python loop of the compiled parts
+    above and ``TickKernel.step`` (the fallback of :func:`stewart_fapc.loop.twin_tick.run`, the
+    same numbers); row 0's plant columns and the tick-0 sample (``samples[0]``) are there."""
+    n = NUM_LEGS
+    at = {key: value[0] for key, value in rows.items()}
+    held_at = at["desired_stroke"] - kernel.held_slices["desired_stroke"][0]
+    plant_at, nx = at["plant_state"], platform.num_positions + platform.num_velocities
+    resolution = float(scenario.sensors.stroke_resolution)
+    delay, servo = int(scenario.sensors.delay_ticks), platform.servo_period
+    row = table[0]
+    measured = row[at["true_stroke"]:at["true_stroke"] + n].copy() if wired else samples[0]
+    next_state, force, held_values = kernel.step(state, measured.copy(),
+                                                 *reference(0.0), 0, None)
+    state = np.array(next_state)
+    valve = np.empty(n)
+    dac(force, gain, dac_step, valve)
+    _log(row, at, held_at, held_values, force, valve, measured, wired, servo, servo_state)
+    step = linear_period if COMPILED else linear_period_python
+    s_at, r_at, a_at = at["true_stroke"], at["true_rate"], at["stroke_acceleration"]
+    state_map, data = platform.state_map, platform.data
+    limit = mujoco.mjMAXVAL
+    reduce = np.add.reduce
+    for k in range(1, ticks + 1):
+        row = table[k]
+        if servo is None:
+            step(platform, valve, row, s_at, r_at, a_at)
+        else:
+            servo_state, rate_before = servo.advance(servo_state, valve,
+                                                     platform.steps_per_period)
+            write_outputs(data.qpos, data.qvel, *platform.slide_addresses,
+                                     rate_before, platform.time_step, row, s_at, r_at, a_at)
+        plant = row[plant_at:plant_at + nx]
+        state_map.to_plant_state(data.qpos, data.qvel, plant)
+        total = float(reduce(plant))
+        if not abs(total) < limit:
+            raise SimulationError(
+                f"{name} failed at t = {(k - 1) * h:.4f} s: MujocoPlatform: MuJoCo "
+                f"diverged (NaN or huge qpos/qvel) in the period from t = {(k - 1) * h:.6g} s; "
+                f"inputs {valve}")
+        stroke = row[s_at:s_at + n]
+        if wired:
+            measured = stroke
+        else:
+            sensor_sample(stroke, noise[k], resolution, samples[k])
+            measured = samples[max(k - delay, 0)]
+        try:
+            next_state, force, held_values = kernel.step(state, measured, *reference(k * h), k,
+                                                         None)
+        except ValueError as error:
+            raise SimulationError(f"{name} failed at t = {k * h:.4f} s: "
+                                  f"controller_digital_controller: {error}") from error
+        state[:] = next_state
+        dac(force, gain, dac_step, valve)
+        _log(row, at, held_at, held_values, force, valve, measured, wired, servo, servo_state)
+
+
+def _log(row, at, held_at, held_values, force, valve, measured, wired, servo, servo_state):
+    n = NUM_LEGS
+    row[held_at:held_at + held_values.shape[0]] = held_values
+    row[at["control_force"]:at["control_force"] + n] = force
+    row[at["valve_command"]:at["valve_command"] + n] = valve
+    if not wired:
+        row[at["measured_stroke"]:at["measured_stroke"] + n] = measured
+    if servo is not None:
+        row[at["spool_position"]:at["spool_position"] + n] = servo_state[0:n]
+        row[at["chamber_pressures"]:at["chamber_pressures"] + 2 * n] = servo_state[2 * n:4 * n]
+        row[at["valve_flags"]:at["valve_flags"] + 2 * n] = servo_state[4 * n:6 * n]
+
+
+__all__ = ["COMPILED", "dac", "linear_period", "linear_period_python", "run_python",
+           "sensor_sample", "write_outputs"]

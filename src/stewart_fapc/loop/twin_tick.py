@@ -25,10 +25,17 @@ twin then runs its Python loop (:mod:`stewart_fapc.loop.twin_parts`).
 
 from __future__ import annotations
 
+import sys
+
+import mujoco
 import numpy as np
 
 from stewart_fapc.control.laws.tick_kernel import _conventional_tick, _observer_tick
+from stewart_fapc.control.laws.tick_kernel_parts import _FAN as _FAN_FLAG
 from stewart_fapc.control.laws.tick_kernel_parts import _OK
+from stewart_fapc.control.laws.tick_kernel_parts import _XH as _XH_FLAG
+from stewart_fapc.loop.simulation import SimulationError
+from stewart_fapc.platform.kinematics import NUM_LEGS
 from stewart_fapc.platform.actuators.servo_valve_kernel import compiled
 from stewart_fapc.platform.mujoco_servo import _PERIOD, mj_step
 
@@ -170,4 +177,77 @@ def control(k, config, at, table, state, measured, xd, vd, ad, memberships, scal
     return OK
 
 
-__all__ = ["ADVANCE", "AT", "AVAILABLE", "CONFIG", "OK", "control", "sense"]
+def run(scenario, h, ticks, reference, kernel, platform, table, rows, state, noise, samples,
+        servo_state, wired, gain, dac_step, name) -> None:
+    """Ticks 0 .. N of :mod:`stewart_fapc.loop.twin` in two compiled calls each (module
+    docstring); row 0's plant columns are already in ``table``. ``name``: the run's name for
+    errors (:class:`~stewart_fapc.loop.simulation.SimulationError` naming the time)."""
+    n, tick = NUM_LEGS, sys.modules[__name__]
+    fan, conventional = bool(kernel._flags[_FAN_FLAG]), kernel.conventional
+    state_map, data, servo = platform.state_map, platform.data, platform.servo_period
+    at = np.array([rows[name][0] if name in rows else (
+        rows["desired_stroke"][0] - kernel.held_slices["desired_stroke"][0] if name == "held"
+        else -1) for name in tick.AT], dtype=np.int64)
+    config = np.array([platform.steps_per_period, servo is not None, wired,
+                       int(scenario.sensors.delay_ticks), fan, conventional,
+                       platform.num_positions, state_map._quaternion.start,
+                       state_map._drake_angular.start,
+                       kernel._flags[_XH_FLAG]], dtype=np.int64)
+    memberships = kernel._memberships
+    if fan:
+        ranges, ratios, centres, widths, exponent, _ = kernel._bell
+        ranges = np.ascontiguousarray(np.broadcast_to(ranges, (2, n)), dtype=float)
+    else:
+        ranges, ratios = np.ones((2, n)), np.zeros((2, n))
+        centres, widths = np.zeros(memberships.shape), np.ones(memberships.shape)
+    slide_q, slide_v = (np.ascontiguousarray(a, dtype=np.int64) for a in platform.slide_addresses)
+    if servo is not None:
+        servo_c, servo_gain, servo_ff = servo.constants, servo.gain, servo.feedforward
+    else:
+        servo_c, servo_gain, servo_ff = np.zeros(1), np.empty(0), np.zeros(n)
+    servo_state = np.array(servo_state, dtype=float)
+    servo_out, rate_before, omega = np.empty(servo_state.shape[0]), np.empty(n), np.empty(3)
+    xd, vd, ad = reference.rows
+    measured, valve = np.empty(n), np.empty(n)
+    state = np.array(state, dtype=float)
+    resolution = float(scenario.sensors.stroke_resolution)
+    model, address = platform.model._address, data._address
+    qpos, qvel, ctrl = data.qpos, data.qvel, data.ctrl
+    q_perm = np.ascontiguousarray(state_map._q_perm, dtype=np.int64)
+    v_perm = np.ascontiguousarray(state_map._v_perm, dtype=np.int64)
+    buffers = (kernel._scalars, kernel._per_actuator, kernel._flags, kernel._slots, kernel._state,
+               kernel._force, kernel._held, kernel._feedforward, kernel._estimate)
+    plant_at, nx = rows["plant_state"][0], platform.num_positions + platform.num_velocities
+    limit, reduce, power = mujoco.mjMAXVAL, np.add.reduce, np.power
+    if servo is not None:  # row 0's hydraulic signals: the valve at rest (later rows: ADVANCE)
+        row = table[0]
+        row[at[tick._SPOOL]:at[tick._SPOOL] + n] = servo_state[0:n]
+        row[at[tick._PRESSURES]:at[tick._PRESSURES] + 2 * n] = servo_state[2 * n:4 * n]
+        row[at[tick._FLAGS]:at[tick._FLAGS] + 2 * n] = servo_state[4 * n:6 * n]
+    tick.sense(0, config, at, table, noise, resolution, samples, measured, state, ratios,
+               ranges, centres, widths, memberships)
+    for k in range(ticks + 1):
+        if k:
+            tick.ADVANCE(k, model, address, config, at, valve, table, qpos, qvel, ctrl, slide_q,
+                         slide_v, q_perm, v_perm, platform.time_step, omega, rate_before,
+                         servo_state, servo_out, servo_c, servo_gain, servo_ff, noise,
+                         resolution, samples, measured, state, ratios, ranges, centres, widths,
+                         memberships)
+            if not abs(float(reduce(table[k, plant_at:plant_at + nx]))) < limit:
+                raise SimulationError(
+                    f"{name} failed at t = {(k - 1) * h:.4f} s: MujocoPlatform: "
+                    f"MuJoCo diverged (NaN or huge qpos/qvel) in the period from t = "
+                    f"{(k - 1) * h:.6g} s; inputs {valve}")
+        if fan:
+            power(memberships, exponent, out=memberships)
+        status = tick.control(k, config, at, table, state, measured, xd, vd, ad, memberships,
+                              *buffers, gain, dac_step, valve)
+        if status != tick.OK:
+            try:
+                kernel._raise(status, measured, xd[k], vd[k], ad[k], k, kernel._feedforward)
+            except ValueError as error:
+                raise SimulationError(f"{name} failed at t = {k * h:.4f} s: "
+                                      f"controller_digital_controller: {error}") from error
+
+
+__all__ = ["ADVANCE", "AT", "AVAILABLE", "CONFIG", "OK", "control", "run", "sense"]
