@@ -198,7 +198,7 @@ def finish_run(loop, signals: dict, wall: float, end_time: float,
                divergence=None) -> SimulationResult:
     """The :class:`SimulationResult` of a run from its signals (logged and derived): the
     finite check, the metrics and the run's facts. Shared by :func:`simulate` and the
-    diagram-free twin (:mod:`stewart_fapc.loop.twin`); ``loop``: a :class:`ClosedLoop`, or
+    diagram-free twin (:mod:`stewart_fapc.loop.twin`); ``loop``: a :class:`~stewart_fapc.loop.diagram.ClosedLoop`, or
     an object with the attributes read here (``scenario``, ``trajectory``,
     ``controller.compensator``, ``controller.smc.controller``, ``engine.name``,
     ``engine.time_step``). ``wall``: s of wall-clock time; ``end_time``: the simulated time

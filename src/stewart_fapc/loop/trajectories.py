@@ -364,7 +364,8 @@ class TickTable:
 
     @property
     def rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The table itself: (x_d, x_d', x_d''), each (ticks + 2, 6), row k at t_k (read only)."""
+        """The table itself, (x_d, x_d', x_d'') of shape (ticks + 2, 6) each, row k at t_k
+        (to read, not to change)."""
         return self._x, self._v, self._a
 
     def __call__(self, t):

@@ -174,7 +174,8 @@ _CACHE_SIZE = 4
 def _platform(scenario, h) -> MujocoPlatform:
     """The MuJoCo plant of ``scenario`` (valve actuation), reused from an earlier run of the
     same plant model in this thread: everything it is built from (geometry, inertia,
-    actuator, plant, period) is the key, and :meth:`MujocoPlatform.reset_data` resets the
+    actuator, plant, period) is the key, and
+    :meth:`~stewart_fapc.platform.mujoco_engine.MujocoPlatform.reset_data` resets the
     whole MjData (``mj_resetData``) and sets every coordinate of its kinematics context, so a
     reused plant runs as a new one (the MJCF and the Drake kinematics plant cost about a
     tenth of a run)."""

@@ -1,13 +1,13 @@
 """The compiled per-tick parts of the diagram-free twin (:mod:`stewart_fapc.loop.twin`).
 
 :func:`linear_period` advances MuJoCo over one control period under the held valve
-command, as :meth:`~stewart_fapc.platform.mujoco_engine.MujocoPlatform._advance` does for
+command, as ``MujocoPlatform._advance`` does for
 Eq. 5 (``ctrl = U_A``, ``mj_step`` n - 1 times, the stroke rates recorded, one more
 ``mj_step``), and writes the tick's stroke, stroke rate and stroke acceleration
-((v_n - v_{n-1}) / dt) into the twin's log row; :func:`servo_outputs` writes them after
+((v_n - v_{n-1}) / dt) into the twin's log row; :func:`write_outputs` writes them after
 the servo valve's compiled period
 (:class:`~stewart_fapc.platform.mujoco_servo.MujocoServoPeriod`). ``mj_step`` is the C
-function the Python binding calls (:data:`~stewart_fapc.platform.mujoco_servo.mj_step`,
+function the Python binding calls (``platform.mujoco_servo.mj_step``,
 a Numba external function), so the numbers are the diagram's bit for bit; every other
 operation is one IEEE operation per element, as in the engine's numpy code.
 
@@ -18,7 +18,7 @@ tick's precomputed noise row (``x + n_k``, then ``step * rint(x / step)``, numpy
 gain a product by the stored 1 / K_sv, as Drake's ``Gain``).
 
 Where ``mj_step`` is not reachable from compiled code (no MuJoCo library next to the
-``mujoco`` package), :data:`COMPILED` is False and :func:`linear_period_python` runs the
+``mujoco`` package), ``COMPILED`` is False and :func:`linear_period_python` runs the
 same steps through the binding.
 """
 

@@ -1,12 +1,12 @@
 """The twin's tick in two compiled calls (:mod:`stewart_fapc.loop.twin`), bit-identical.
 
-Per tick k >= 1 the twin calls :func:`advance` (the plant's period from t_{k-1} under
-U_A[k-1], as :meth:`~stewart_fapc.platform.mujoco_engine.MujocoPlatform._advance`; the
+Per tick k >= 1 the twin calls ``ADVANCE`` (the plant's period from t_{k-1} under
+U_A[k-1], as ``MujocoPlatform._advance``; the
 tick's outputs and the Drake-order plant state of
 :meth:`~stewart_fapc.platform.mujoco_engine.MujocoStateMap.to_plant_state` into log row k;
 the LVDT's sample of tick k (:meth:`~stewart_fapc.loop.sensors.StrokeSensor.measure`);
 the FAN bells' first part from the controller state), then numpy's ``power`` for the
-bells, then :func:`control` (the bells' last part, the fused controller's tick, the DAC,
+bells, then ``control`` (the bells' last part, the fused controller's tick, the DAC,
 the log row). Design note §12's order: sample, tick, DAC, log, plant step.
 
 Every operation is the one of the diagram's code, in its order: ``mj_step``,
@@ -19,7 +19,7 @@ bells, ``rint`` for ``np.round``). The bells' ``power`` stays numpy's, on the ke
 own arrays, as in ``TickKernel._bells`` (numpy's ``power`` may be a SIMD routine whose last
 bit differs from the C library's ``pow`` that compiled code calls).
 
-:data:`AVAILABLE` is False where ``mj_step`` is not reachable from compiled code; the
+``AVAILABLE`` is False where ``mj_step`` is not reachable from compiled code; the
 twin then runs its Python loop (:mod:`stewart_fapc.loop.twin_parts`).
 """
 
@@ -148,7 +148,7 @@ def control(k, config, at, table, state, measured, xd, vd, ad, memberships, scal
             dac_step, valve):
     """The bells after ``power`` (1 / (1 + m)), the controller's tick k (the kernel's own
     compiled tick), the DAC (ValveDriver.convert), row k's controller columns. Returns the
-    kernel's status (:data:`OK`, else the caller raises as ``TickKernel.step``)."""
+    kernel's status (``OK``, else the caller raises as ``TickKernel.step``)."""
     n = measured.shape[0]
     if config[_FAN]:
         for a in range(memberships.shape[0]):
@@ -185,9 +185,9 @@ def run(scenario, h, ticks, reference, kernel, platform, table, rows, state, noi
     n, tick = NUM_LEGS, sys.modules[__name__]
     fan, conventional = bool(kernel._flags[_FAN_FLAG]), kernel.conventional
     state_map, data, servo = platform.state_map, platform.data, platform.servo_period
-    at = np.array([rows[name][0] if name in rows else (
-        rows["desired_stroke"][0] - kernel.held_slices["desired_stroke"][0] if name == "held"
-        else -1) for name in tick.AT], dtype=np.int64)
+    held_at = rows["desired_stroke"][0] - kernel.held_slices["desired_stroke"][0]
+    at = np.array([rows[key][0] if key in rows else held_at if key == "held" else -1
+                   for key in tick.AT], dtype=np.int64)
     config = np.array([platform.steps_per_period, servo is not None, wired,
                        int(scenario.sensors.delay_ticks), fan, conventional,
                        platform.num_positions, state_map._quaternion.start,

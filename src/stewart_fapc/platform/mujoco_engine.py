@@ -324,7 +324,7 @@ class MujocoPlatform(LeafSystem):
         """Put the scratch MjData at ``pose`` as :meth:`set_pose` does and return the discrete
         state groups set_pose would set (plant_state, stroke, stroke_rate, stroke_acceleration,
         mujoco, servo): the start of a run without a context (:mod:`stewart_fapc.loop.twin`,
-        which then steps :attr:`data` itself, as :meth:`_advance` does)."""
+        which then steps :attr:`data` itself, as ``_advance`` does)."""
         return self._pose_groups(pose, pose_velocity)
 
     @property
