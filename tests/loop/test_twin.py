@@ -140,8 +140,9 @@ def test_the_reproductions_runs_are_supported():
                 assert twin.supports(reproduction_scenario(name, *variant, preset=preset))
 
 
-def test_a_diverging_run_raises_as_the_diagram_does():
-    # A force limit of 1e12 N on a nominal mass of 1e-6 kg: the loop blows up within ticks.
+def test_a_diverging_run_raises_as_the_diagram_does(tmp_path, monkeypatch):
+    # Nominal masses of 1e6 kg and a valve limit of 1e9 V: the loop blows up within ticks.
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warnings to MUJOCO_LOG.TXT here
     scenario = reproduction_scenario("simulation", "conventional-smc", "none", preset="default")
     scenario.control.nominal.mass = [1e6] * 6
     scenario.actuator.valve_limit = 1e9
