@@ -30,9 +30,15 @@ t_k - lead / 2, plant update at t_k), as this loop runs it:
 Tick 0 is the diagram's initialisation (``ClosedLoop.set_initial_state``): the plant at
 rest at the reference's pose (plus ``initial_stroke_offset``), the sensor's tick-0 sample,
 the controller's states from it and its tick 0, the DAC holding U_A[0]. Run k = 0 .. N,
-N h <= duration (the diagram's last publish). No Python runs per MuJoCo step (one compiled
-call per period, :mod:`stewart_fapc.loop.twin_parts`), and per tick only the kernel's call,
-the plant's period and a few copies.
+N h <= duration (the diagram's last publish). No Python runs per MuJoCo step, and per tick
+two compiled calls, numpy's ``power`` of the FAN bells and the divergence check's sum
+(:mod:`stewart_fapc.loop.twin_tick`; where ``mj_step`` cannot be called from compiled code,
+the Python loop of compiled parts of :mod:`stewart_fapc.loop.twin_parts`, the same numbers).
+
+The MuJoCo plant (with its Drake kinematics plant for the post-processing) is kept per thread
+for the next run of the same plant model (each thread its own: its MjData is scratch). The
+wall time of a result is the loop's
+(build and post-processing excluded, as ``simulate``'s).
 """
 
 from __future__ import annotations
