@@ -41,7 +41,7 @@ def test_one_step_equals_the_law(geometry):
     dut.GetInputPort("run_request").FixValue(context, [1.0])
     context.SetTime(H - 4e-5)  # the event time of tick 1
     updated = dut.EvalUniquePeriodicDiscreteUpdate(context)
-    context.SetDiscreteState(updated.get_vector(0).value())
+    context.get_mutable_discrete_state().SetFrom(updated)  # every group (one per output)
     state, out, events = law.supervise(params, law.initial_state(dut.parked), H, np.full(6, 0.01),
                                        0.0, True, dut.parked, dut.strokes_of, dut.stroke_limits)
     np.testing.assert_array_equal(dut.GetOutputPort("pose").Eval(context), dut.neutral + out.pose)

@@ -53,54 +53,51 @@ class TelemetryReceiver(LeafSystem):
         self.max_per_tick = int(max_per_tick)
         self.gravity = float(gravity)
         self._state = self.DeclareDiscreteState(self.initial_vector())
+        # Copies of the held sample's parts, each behind a state output port (no Python when
+        # read); only the age, which depends on the time, is computed.
+        initial = self.initial_vector()
+        self._force = self.DeclareDiscreteState(initial[0:3])
+        self._rate = self.DeclareDiscreteState(initial[3:6])
+        self._sequence = self.DeclareDiscreteState(initial[7:8])
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self.period, offset_sec=self.offset,
                                                 update=self._poll)
-        self.DeclareVectorOutputPort("specific_force", 3, self._calc_force,
-                                     prerequisites_of_calc={self.xd_ticket()})
-        self.DeclareVectorOutputPort("angular_rate", 3, self._calc_rate,
-                                     prerequisites_of_calc={self.xd_ticket()})
+        self.DeclareStateOutputPort("specific_force", self._force)
+        self.DeclareStateOutputPort("angular_rate", self._rate)
         self.DeclareVectorOutputPort("telemetry_age", 1, self._calc_age,
                                      prerequisites_of_calc={self.xd_ticket(), self.time_ticket()})
-        self.DeclareVectorOutputPort("telemetry_sequence", 1, self._calc_sequence,
-                                     prerequisites_of_calc={self.xd_ticket()})
+        self.DeclareStateOutputPort("telemetry_sequence", self._sequence)
 
     def initial_vector(self) -> np.ndarray:
         """The output before any valid packet: rest (f_z = g), no rates, never received."""
         return np.array([0.0, 0.0, self.gravity, 0.0, 0.0, 0.0, NEVER, -1.0, 0.0])
 
     def _poll(self, context, discrete_state) -> None:
-        vector = context.get_discrete_state(self._state).value().copy()
-        foreign = self.endpoint.foreign
-        datagrams = self.endpoint.receive(self.max_per_tick)
-        for _ in range(self.endpoint.foreign - foreign):
-            self.parser.reject("peer")
+        endpoint, parser = self.endpoint, self.parser
+        foreign = endpoint.foreign
+        datagrams = endpoint.receive(self.max_per_tick)
+        for _ in range(endpoint.foreign - foreign):
+            parser.reject("peer")
         latest = None
         for datagram, _sender in datagrams:
-            packet = self.parser.accept(datagram)
+            packet = parser.accept(datagram)
             if packet is not None:
                 latest = packet
                 self.arrivals.append((packet.sequence, time.perf_counter_ns()))
         if latest is not None:
+            vector = np.empty(STATE_SIZE)
             vector[:6] = latest.values
             vector[6] = context.get_time()
             vector[7] = latest.sequence
             vector[8] = latest.time
-            discrete_state.set_value(self._state, vector)
-
-    def _vector(self, context):
-        return context.get_discrete_state(self._state).value()
-
-    def _calc_force(self, context, output) -> None:
-        output.SetFromVector(self._vector(context)[0:3])
-
-    def _calc_rate(self, context, output) -> None:
-        output.SetFromVector(self._vector(context)[3:6])
+            put = discrete_state.set_value
+            put(self._state, vector)
+            put(self._force, vector[0:3])
+            put(self._rate, vector[3:6])
+            put(self._sequence, vector[7:8])
 
     def _calc_age(self, context, output) -> None:
-        output.SetAtIndex(0, context.get_time() - self._vector(context)[6])
-
-    def _calc_sequence(self, context, output) -> None:
-        output.SetAtIndex(0, self._vector(context)[7])
+        output.SetAtIndex(0, context.get_time()
+                          - context.get_discrete_state(self._state).value()[6])
 
 
 __all__ = ["NEVER", "TelemetryReceiver"]

@@ -21,8 +21,14 @@ from __future__ import annotations
 import numpy as np
 
 from stewart_fapc.live import supervisor_law as law
+from stewart_fapc.live.kernels import PoseReferenceKernel, SupervisorKernels
 from stewart_fapc.platform import kinematics
 from stewart_fapc.systems import LeafSystem
+
+
+# The supervisor's output ports, in the order of their discrete state groups (after the law's).
+OUTPUTS = ("pose", "pose_rate", "pose_acceleration", "supervisor_mode", "cue_weight",
+           "feedforward_rate", "feedforward_acceleration")
 
 
 def parked_offset(geometry, margin: float) -> np.ndarray:
@@ -77,35 +83,40 @@ class SafetySupervisor(LeafSystem):
         self.parked = parked_offset(geometry, params.park_margin)
         self.stroke_limits = (geometry.stroke_lower, geometry.stroke_upper)
         self._home_lengths = kinematics.home_lengths(geometry)
+        # The law's stroke test and limiter, compiled (bit-identical here; live.kernels).
+        self.kernels = SupervisorKernels(geometry, self.neutral, self._home_lengths)
         self.interventions = []
         period = float(params.period)
         self._cue = self.DeclareVectorInputPort(name="pose_cue", size=6)
         self._age = self.DeclareVectorInputPort(name="telemetry_age", size=1)
         self._run = self.DeclareVectorInputPort(name="run_request", size=1)
-        # [supervisor state (law.STATE_SIZE), acceleration (6), weight, feedforward rate (6),
-        #  feedforward acceleration (6)]
+        # The law's state (law.STATE_SIZE), then one group per output (the tick's outputs,
+        # written by the update): every output is a state output port (no Python when read).
         self._state = self.DeclareDiscreteState(self._initial())
+        initial = self._initial_outputs()
+        self._groups = {name: self.DeclareDiscreteState(initial[name]) for name in OUTPUTS}
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=period, offset_sec=period - lead,
                                                 update=self._update)
-        n = law.STATE_SIZE
-        views = {"pose": (12, 18), "pose_rate": (18, 24), "pose_acceleration": (n, n + 6),
-                 "supervisor_mode": (0, 1), "cue_weight": (n + 6, n + 7),
-                 "feedforward_rate": (n + 7, n + 13), "feedforward_acceleration": (n + 13, n + 19)}
-        for name, (begin, end) in views.items():
-            offset = self.neutral if name == "pose" else 0.0
-            self.DeclareVectorOutputPort(
-                name, end - begin, lambda context, out, begin=begin, end=end, offset=offset:
-                out.SetFromVector(context.get_discrete_state(self._state).value()[begin:end]
-                                  + offset),
-                prerequisites_of_calc={self.xd_ticket()})
+        for name in OUTPUTS:
+            self.DeclareStateOutputPort(name, self._groups[name])
 
     def _initial(self) -> np.ndarray:
-        return np.concatenate([law.state_to_vector(law.initial_state(self.parked)), np.zeros(19)])
+        return law.state_to_vector(law.initial_state(self.parked))
+
+    def _initial_outputs(self) -> dict:
+        """The outputs before the first update: the parked pose, at rest, mode PARKED, w = 0."""
+        state = law.initial_state(self.parked)
+        return {"pose": state.pose + self.neutral, "pose_rate": state.rate.copy(),
+                "pose_acceleration": np.zeros(6), "supervisor_mode": np.array([float(state.mode)]),
+                "cue_weight": np.zeros(1), "feedforward_rate": np.zeros(6),
+                "feedforward_acceleration": np.zeros(6)}
 
     def set_initial_state(self, context) -> None:
         """At rest at the parked pose (own or root context); clears ``interventions``."""
         context = self._own(context, mutable=True)
         context.SetDiscreteState(self._state, self._initial())
+        for name, value in self._initial_outputs().items():
+            context.SetDiscreteState(self._groups[name], value)
         self.interventions.clear()
 
     def _own(self, context, mutable=False):
@@ -128,11 +139,17 @@ class SafetySupervisor(LeafSystem):
         new, output, events = law.supervise(
             self.params, current, tick_time, self._cue.Eval(context),
             float(self._age.Eval(context)[0]), bool(self._run.Eval(context)[0] > 0.5),
-            self.parked, self.strokes_of, self.stroke_limits)
+            self.parked, self.strokes_of, self.stroke_limits, kernels=self.kernels)
         self.interventions.extend(events)
-        discrete_state.set_value(self._state, np.concatenate(
-            [law.state_to_vector(new), output.acceleration, [output.weight],
-             output.feedforward_rate, output.feedforward_acceleration]))
+        groups, put = self._groups, discrete_state.set_value
+        put(self._state, law.state_to_vector(new))
+        put(groups["pose"], new.pose + self.neutral)
+        put(groups["pose_rate"], new.rate)
+        put(groups["pose_acceleration"], output.acceleration)
+        put(groups["supervisor_mode"], [float(new.mode)])
+        put(groups["cue_weight"], [output.weight])
+        put(groups["feedforward_rate"], output.feedforward_rate)
+        put(groups["feedforward_acceleration"], output.feedforward_acceleration)
 
     def mode(self, context) -> int:
         """The current mode (own or root context)."""
@@ -159,6 +176,7 @@ class PoseReference(LeafSystem):
         super().__init__()
         self.geometry, self.period = geometry, float(period)
         self.home_lengths = kinematics.home_lengths(geometry)
+        self._kernel = PoseReferenceKernel(geometry, self.period, self.home_lengths)
         self._inputs = [self.DeclareVectorInputPort(name=name, size=6)
                         for name in ("pose", "pose_rate", "pose_acceleration")]
         cache = self.declare_cache("leg motion", self._calc_motion,
@@ -171,9 +189,10 @@ class PoseReference(LeafSystem):
                 prerequisites_of_calc={self.cache_ticket(cache)})
 
     def _calc_motion(self, context, value) -> None:
-        q, qd, qdd = (port.Eval(context) for port in self._inputs)
-        value.set_value(reference_from_pose(q, qd, qdd, self.period, self.geometry,
-                                            self.home_lengths))
+        pose, rate, acceleration = self._inputs
+        # reference_from_pose, compiled (bit-identical here: live.kernels)
+        value.set_value(self._kernel(pose.Eval(context), rate.Eval(context),
+                                     acceleration.Eval(context)))
 
 
 def reference_from_pose(q, qd, qdd, h, geometry, home_lengths):

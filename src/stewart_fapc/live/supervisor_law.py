@@ -219,15 +219,20 @@ def time_optimal_return_time(distance, v_max, a_max) -> float:
 
 
 def limit_to_strokes(cue, strokes_of, lower: float, upper: float, points: int = 16,
-                     rounds: int = 2):
+                     rounds: int = 2, inside=None):
     """(scale in [0, 1], scale * cue): the largest scale on a grid of ``points`` per round,
     refined ``rounds`` times (resolution points^-rounds, 1/256 by default), whose pose
     offset keeps ``strokes_of(dq)`` within [lower, upper]; 1 if the cue fits.
     ``strokes_of`` takes (6,) or a batch (N, 6) of offsets; being inside is assumed
-    monotone in the scale (true near neutral, where the strokes are monotone along a ray)."""
+    monotone in the scale (true near neutral, where the strokes are monotone along a ray).
+    ``inside(scales, cue, lower, upper) -> (M,) bool``, if given, replaces the test on
+    ``strokes_of`` (a compiled twin: :class:`stewart_fapc.live.kernels.SupervisorKernels`)."""
     cue = np.asarray(cue, dtype=float)
+    test = inside
 
     def inside(scales):
+        if test is not None:
+            return test(scales, cue, lower, upper)
         x = np.atleast_2d(strokes_of(np.outer(scales, cue)))
         return np.all(np.isfinite(x) & (x >= lower) & (x <= upper), axis=1)
 
@@ -281,11 +286,14 @@ def feedforward_motion(pose, rate, acceleration, target, target_rate, target_acc
 
 
 def supervise(params: SupervisorParams, state: SupervisorState, t: float, cue,
-              telemetry_age: float, run: bool, parked_offset, strokes_of, stroke_limits):
+              telemetry_age: float, run: bool, parked_offset, strokes_of, stroke_limits,
+              kernels=None):
     """One tick at time ``t`` (s). ``cue`` (6,) the washout's pose offset (m, rad),
     ``telemetry_age`` (s) since the newest valid packet (inf: none yet), ``run``
     False to park, ``parked_offset`` (6,), ``strokes_of(dq) -> (6,)`` m, and
-    ``stroke_limits`` (lower, upper) m. Returns (state, :class:`SupervisorOutput`,
+    ``stroke_limits`` (lower, upper) m. ``kernels``: compiled twins of the stroke test and
+    the limiter for ``strokes_of`` (:class:`stewart_fapc.live.kernels.SupervisorKernels`;
+    None: the numpy laws of this module). Returns (state, :class:`SupervisorOutput`,
     [:class:`Intervention`])."""
     events = []
     log = events.append
@@ -372,13 +380,15 @@ def supervise(params: SupervisorParams, state: SupervisorState, t: float, cue,
         active[0] = bool(np.any(clipped != cue))
         lower, upper = stroke_limits
         scale, clipped = limit_to_strokes(clipped, strokes_of, lower + params.stroke_margin,
-                                          upper - params.stroke_margin)
+                                          upper - params.stroke_margin,
+                                          inside=None if kernels is None else kernels.inside)
         active[1] = scale < 1.0
         weight = _weight(state, t, params)
         target = weight * clipped
     v_max = np.asarray(params.velocity_limit, dtype=float)
     a_max = np.asarray(params.acceleration_limit, dtype=float)
-    pose, rate, acceleration, active[2], active[3] = rate_acceleration_limit(
+    limiter = rate_acceleration_limit if kernels is None else kernels.rate_acceleration_limit
+    pose, rate, acceleration, active[2], active[3] = limiter(
         state.pose, state.rate, state.target, target, params.period, v_max, a_max)
     for name, was, now in zip(LIMITERS, state.active, active):
         if now != was:

@@ -1,0 +1,186 @@
+"""Compiled twins of the live tick's small numpy laws: leg lengths, the pose reference, the
+supervisor's stroke test and rate/acceleration limiter.
+
+Each is the per-pose scalar form of the numpy law it replaces, compiled by Numba, for the
+few poses of one live tick (numpy's per-call overhead, a few microseconds per operation on
+6-vectors, was most of the tick's cost; docs/live.md, "Where the tick's time goes"):
+
+* :func:`leg_lengths` - :func:`stewart_fapc.platform.kinematics.inverse_kinematics`
+  (``check=False``) of N poses: L_i = |d + R p_i - b_i| with R = Rx Ry Rz (paper Eq. 1-2,
+  note §2.1-2.2), in the numpy law's order of operations (R's entries as
+  ``bryant_rotation`` writes them, R p_i summed j = 0, 1, 2 as ``einsum``, d + R p_i - b_i,
+  the squares summed left to right as ``np.linalg.norm``), so on this machine it is
+  bit for bit the numpy law's (checked at 20000 random poses; the tests hold it to 1e-15 m);
+* :func:`pose_reference` - :func:`stewart_fapc.live.supervisor.reference_from_pose`;
+* :func:`strokes_inside` - the test of
+  :func:`stewart_fapc.live.supervisor_law.limit_to_strokes` on the ray s cue from neutral;
+* :func:`rate_acceleration_limit` - :func:`stewart_fapc.live.supervisor_law.rate_acceleration_limit`.
+
+The elementwise laws (the limiter, the differences of the reference) are IEEE operations in
+the same order as numpy's, so they are bit-identical wherever the leg lengths are. No Drake.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from stewart_fapc.control.laws.tick_kernel_parts import compiled
+from stewart_fapc.live.supervisor_law import CATCH_UP_TICKS
+from stewart_fapc.platform import kinematics
+
+NUM_LEGS = kinematics.NUM_LEGS
+
+
+@compiled
+def _lengths_into(q, base, platform, out):
+    """Leg lengths of the poses q (N, 6) into out (N, 6) (module docstring)."""
+    for n in range(q.shape[0]):
+        ca, sa = np.cos(q[n, 3]), np.sin(q[n, 3])
+        cb, sb = np.cos(q[n, 4]), np.sin(q[n, 4])
+        cg, sg = np.cos(q[n, 5]), np.sin(q[n, 5])
+        r00, r01, r02 = cb * cg, -cb * sg, sb
+        r10, r11, r12 = ca * sg + sa * sb * cg, ca * cg - sa * sb * sg, -sa * cb
+        r20, r21, r22 = sa * sg - ca * sb * cg, sa * cg + ca * sb * sg, ca * cb
+        for k in range(base.shape[0]):
+            p0, p1, p2 = platform[k, 0], platform[k, 1], platform[k, 2]
+            l0 = (q[n, 0] + (r00 * p0 + r01 * p1 + r02 * p2)) - base[k, 0]
+            l1 = (q[n, 1] + (r10 * p0 + r11 * p1 + r12 * p2)) - base[k, 1]
+            l2 = (q[n, 2] + (r20 * p0 + r21 * p1 + r22 * p2)) - base[k, 2]
+            out[n, k] = math.sqrt(l0 * l0 + l1 * l1 + l2 * l2)
+
+
+@compiled
+def _reference_into(q, qd, qdd, h, base, platform, home, poses, lengths, out):
+    """reference_from_pose: poses (3, 6) and lengths (3, 6) scratch, out (3, 6)."""
+    for j in range(6):
+        poses[0, j] = q[j]
+        poses[1, j] = q[j] - h * qd[j]
+        poses[2, j] = poses[1, j] - h * (qd[j] - h * qdd[j])
+    _lengths_into(poses, base, platform, lengths)
+    hh = h * h
+    for i in range(lengths.shape[1]):
+        out[0, i] = lengths[0, i] - home[i]
+        out[1, i] = (lengths[0, i] - lengths[1, i]) / h
+        out[2, i] = (lengths[0, i] - 2.0 * lengths[1, i] + lengths[2, i]) / hh
+
+
+@compiled
+def _inside_into(scales, cue, neutral, base, platform, home, lower, upper, poses, lengths, out):
+    """Whether every stroke of neutral + s cue is finite and in [lower, upper], per scale s."""
+    for m in range(scales.shape[0]):
+        for j in range(6):
+            poses[0, j] = neutral[j] + scales[m] * cue[j]
+        _lengths_into(poses, base, platform, lengths)
+        ok = True
+        for i in range(lengths.shape[1]):
+            x = lengths[0, i] - home[i]
+            if not (math.isfinite(x) and x >= lower and x <= upper):
+                ok = False
+        out[m] = ok
+
+
+@compiled
+def _clip(value, lower, upper):
+    """np.clip of one finite value: (value > lower ? value : lower) < upper ? ... : upper."""
+    value = value if value > lower else lower
+    return value if value < upper else upper
+
+
+@compiled
+def _limit_into(pose, rate, previous_target, target, h, v_max, a_max, catch_up_ticks, out):
+    """rate_acceleration_limit into out (3, 6): pose, rate, acceleration; returns the two
+    flags as an int (1: velocity limit acted, 2: acceleration limit acted)."""
+    flags = 0
+    for j in range(6):
+        target_rate = (target[j] - previous_target[j]) / h
+        lag = previous_target[j] - pose[j]
+        sign = 1.0 if lag > 0.0 else (-1.0 if lag < 0.0 else (0.0 if lag == 0.0 else lag))
+        size = abs(lag)
+        catch_up = sign * min(size / (catch_up_ticks * h), math.sqrt(a_max[j] * size))
+        unlimited = target_rate + catch_up
+        wanted = _clip(unlimited, -v_max[j], v_max[j])
+        new_rate = _clip(wanted, rate[j] - h * a_max[j], rate[j] + h * a_max[j])
+        if wanted != unlimited:
+            flags |= 1
+        if new_rate != wanted:
+            flags |= 2
+        out[0, j] = pose[j] + h * new_rate
+        out[1, j] = new_rate
+        out[2, j] = (new_rate - rate[j]) / h
+    return flags
+
+
+def _vector(value) -> np.ndarray:
+    return np.ascontiguousarray(value, dtype=float)
+
+
+def _joints(geometry):
+    base = np.ascontiguousarray(np.asarray(geometry.base_joints, float).reshape(NUM_LEGS, 3))
+    platform = np.ascontiguousarray(
+        np.asarray(geometry.platform_joints, float).reshape(NUM_LEGS, 3))
+    return base, platform
+
+
+def leg_lengths(pose, geometry) -> np.ndarray:
+    """Leg lengths (m) of a pose (6,) -> (6,) or poses (N, 6) -> (N, 6), unchecked: the
+    compiled twin of ``kinematics.inverse_kinematics(pose, geometry, check=False)``."""
+    q = np.ascontiguousarray(np.atleast_2d(np.asarray(pose, dtype=float)))
+    if q.ndim != 2 or q.shape[1] != 6:
+        raise ValueError(f"pose must have shape (6,) or (N, 6); got {np.shape(pose)}")
+    base, platform = _joints(geometry)
+    out = np.empty((q.shape[0], NUM_LEGS))
+    _lengths_into(q, base, platform, out)
+    return out[0] if np.ndim(pose) == 1 else out
+
+
+class PoseReferenceKernel:
+    """(x_d, x_d', x_d'') of :func:`~stewart_fapc.live.supervisor.reference_from_pose` for one
+    geometry and period, compiled, with its buffers allocated once (the three rows of the
+    returned (3, 6) array are fresh each call)."""
+
+    def __init__(self, geometry, period: float, home_lengths):
+        self.base, self.platform = _joints(geometry)
+        self.period = float(period)
+        self.home = np.ascontiguousarray(home_lengths, dtype=float)
+        self._poses, self._lengths = np.empty((3, 6)), np.empty((3, NUM_LEGS))
+
+    def __call__(self, q, qd, qdd) -> np.ndarray:
+        out = np.empty((3, NUM_LEGS))
+        _reference_into(q, qd, qdd, self.period, self.base, self.platform, self.home,
+                        self._poses, self._lengths, out)
+        return out
+
+
+class SupervisorKernels:
+    """The supervisor law's per-tick numerics, compiled, for one geometry
+    (``supervisor_law.supervise(..., kernels=)``): the stroke test of ``limit_to_strokes``
+    for ``strokes_of(dq) = L(neutral + dq) - L_home`` and the rate/acceleration limiter."""
+
+    def __init__(self, geometry, neutral, home_lengths):
+        self.base, self.platform = _joints(geometry)
+        self.neutral = np.ascontiguousarray(neutral, dtype=float)
+        self.home = np.ascontiguousarray(home_lengths, dtype=float)
+        self._poses, self._lengths = np.empty((1, 6)), np.empty((1, NUM_LEGS))
+        self._limited = np.empty((3, 6))
+
+    def inside(self, scales, cue, lower: float, upper: float) -> np.ndarray:
+        """(M,) bool: every stroke of the offset s cue finite and in [lower, upper], per s."""
+        scales = np.ascontiguousarray(scales, dtype=float)
+        out = np.empty(scales.shape[0], dtype=np.bool_)
+        _inside_into(scales, np.ascontiguousarray(cue, dtype=float), self.neutral, self.base,
+                     self.platform, self.home, float(lower), float(upper), self._poses,
+                     self._lengths, out)
+        return out
+
+    def rate_acceleration_limit(self, pose, rate, previous_target, target, h, v_max, a_max):
+        """The law's ``rate_acceleration_limit`` (same arguments, same return)."""
+        out = self._limited
+        flags = _limit_into(_vector(pose), _vector(rate), _vector(previous_target),
+                            _vector(target), float(h), _vector(v_max), _vector(a_max),
+                            float(CATCH_UP_TICKS), out)
+        return out[0].copy(), out[1].copy(), out[2].copy(), bool(flags & 1), bool(flags & 2)
+
+
+__all__ = ["PoseReferenceKernel", "SupervisorKernels", "leg_lengths"]
