@@ -61,6 +61,7 @@ BLOCKS = {"TelemetryReceiver": "receiver", "TiltAngles": "washout", "RateLimiter
           "DigitalController": "controller", "MujocoPlatform": "plant",
           "DrakePlatform": "plant", "RigInterface": "rig"}
 PHASES = ("soft_start", "running", "return", "parking")
+BOUNDARY_LEAD = 1e-5 / 8  # s: tick k advances to k h - this (the runner's)
 
 
 def scenario_of(preset: str, feedforward: str, engine: str):
@@ -213,7 +214,7 @@ def run_pass(args, timer: BlockTimer | None = None, profile_ticks: int = 0):
             if profiling:
                 profiler.enable()
             started, wall = time.thread_time_ns(), time.perf_counter_ns()
-            simulator.AdvanceTo(k * H - DEFAULT_LEAD / 8)
+            simulator.AdvanceTo(k * H - BOUNDARY_LEAD)
             wall = (time.perf_counter_ns() - wall) * 1e-6
             cpu = (time.thread_time_ns() - started) * 1e-6
             if profiling:

@@ -20,7 +20,9 @@ reference inputs wired, an ideal sensor and DAC); the plant engine may be replac
 by a :class:`~stewart_fapc.live.rig.RigInterface` with the same ports, and nothing
 else changes. Events of one tick, in sim time (lead L = 1e-5 s):
 
-* t_{k-1} + L: the receiver reads the socket (the washout's steps of the tick see it);
+* t_{k-1}: the receiver reads the socket, stamping the sample t_{k-1} + L (the washout's
+  step at t_{k-1}, simultaneous, still sees the sample before; its step at t_{k-1} + h/2
+  sees it; it read at t_{k-1} + L, one simulator step per tick more, until December 2026);
 * t_{k-1} + j h / 2 (j = 0, 1): the washout's steps (its period h / 2);
 * t_k - 4 L: the supervisor; t_k - 3 L: the rig interface reads the strokes;
 * t_k - 2 L: the controller; t_k - L/4: the rig interface sends the command;
@@ -139,8 +141,14 @@ def build_live_loop(scenario: schema.Scenario, telemetry, rig=None, meshcat=None
     washout_params = schema.replace(washout_params, period=h / washout_steps)
     builder = DiagramBuilder()
     add = builder.AddNamedSystem
-    receiver = add("telemetry_receiver", TelemetryReceiver(telemetry, h, offset=DEFAULT_LEAD,
-                                                           gravity=washout_params.gravity))
+    # The receiver reads the socket at t_{k-1}, with the washout's first step of the tick (which
+    # sees the sample before, as all simultaneous updates see the pre-update context): one
+    # simulator step per tick fewer than at t_{k-1} + L (0.2 ms of the tick, measured). It
+    # stamps a packet t_{k-1} + L, the time it read at before (k h + L, the same double), so
+    # the telemetry age and every decision on it are unchanged bit for bit.
+    receiver = add("telemetry_receiver", TelemetryReceiver(telemetry, h, offset=0.0,
+                                                           gravity=washout_params.gravity,
+                                                           stamp_lead=DEFAULT_LEAD))
     washout = add_washout(builder, washout_params, head_position=head, rotation_centre=centre)
     guard = add("safety_supervisor", SafetySupervisor(params, scenario.geometry,
                                                       lead=4 * DEFAULT_LEAD))

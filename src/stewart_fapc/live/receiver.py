@@ -29,8 +29,8 @@ class TelemetryReceiver(LeafSystem):
 
     * ``specific_force`` (3, m/s^2): f of the newest valid packet (g e_z before any);
     * ``angular_rate`` (3, rad/s): omega of the newest valid packet (0 before any);
-    * ``telemetry_age`` (1, s): diagram time since that packet was received
-      (about 1e30 before any);
+    * ``telemetry_age`` (1, s): diagram time since that packet was received, i.e. since
+      the poll that read it (its event time plus ``stamp_lead``; about 1e30 before any);
     * ``telemetry_sequence`` (1): its sequence number (-1 before any).
 
     ``endpoint``: a :class:`~stewart_fapc.live.endpoints.UdpEndpoint` (this block
@@ -43,11 +43,15 @@ class TelemetryReceiver(LeafSystem):
     __slots__ = ()
 
     def __init__(self, endpoint: UdpEndpoint, period: float, offset: float = 1e-5,
-                 gravity: float = 9.81, limits=None, max_per_tick: int = 1000):
+                 gravity: float = 9.81, limits=None, max_per_tick: int = 1000,
+                 stamp_lead: float = 0.0):
         super().__init__()
         if not 0.0 <= offset < period:
             raise ValueError(f"offset: must be in [0, {period}) s, got {offset}")
+        if not 0.0 <= stamp_lead < period:
+            raise ValueError(f"stamp_lead: must be in [0, {period}) s, got {stamp_lead}")
         self.endpoint, self.period, self.offset = endpoint, float(period), float(offset)
+        self.stamp_lead = float(stamp_lead)
         self.parser = StreamParser(TELEMETRY, limits)
         self.arrivals = []
         self.max_per_tick = int(max_per_tick)
@@ -86,7 +90,7 @@ class TelemetryReceiver(LeafSystem):
         if latest is not None:
             vector = np.empty(STATE_SIZE)
             vector[:6] = latest.values
-            vector[6] = context.get_time()
+            vector[6] = context.get_time() + self.stamp_lead
             vector[7] = latest.sequence
             vector[8] = latest.time
             put = discrete_state.set_value
