@@ -158,13 +158,14 @@ def state_to_vector(state: SupervisorState) -> np.ndarray:
 def state_from_vector(vector) -> SupervisorState:
     """The supervisor state from its discrete-state vector (the inverse of its packing)."""
     v = np.asarray(vector, dtype=float)
-    return SupervisorState(mode=int(round(v[0])), latched=bool(v[1] > 0.5), mode_start=float(v[2]),
-                           blend_from=v[3:9].copy(), weight_from=float(v[9]),
-                           weight_to=float(v[10]), weight_start=float(v[11]),
+    s = v[:12].tolist() + [0.0] * 18 + v[30:].tolist()  # the scalars as Python floats
+    return SupervisorState(mode=int(round(s[0])), latched=s[1] > 0.5, mode_start=s[2],
+                           blend_from=v[3:9].copy(), weight_from=s[9],
+                           weight_to=s[10], weight_start=s[11],
                            pose=v[12:18].copy(), rate=v[18:24].copy(), target=v[24:30].copy(),
-                           active=tuple(bool(x > 0.5) for x in v[30:30 + len(LIMITERS)]),
-                           returning=bool(v[34] > 0.5), return_from=v[35:41].copy(),
-                           return_weight=float(v[41]))
+                           active=tuple(x > 0.5 for x in s[30:30 + len(LIMITERS)]),
+                           returning=s[34] > 0.5, return_from=v[35:41].copy(),
+                           return_weight=s[41])
 
 
 @dataclass(frozen=True)
@@ -280,7 +281,7 @@ def feedforward_motion(pose, rate, acceleration, target, target_rate, target_acc
     dq'[k] = (dq[k] - dq[k-1]) / h and dq''[k] = (dq'[k] - dq'[k-1]) / h, which lag the
     analytic ones by h / 2 and h."""
     if (target_rate is None or limited
-            or np.max(np.abs(np.asarray(pose) - np.asarray(target))) > FOLLOW_TOLERANCE):
+            or np.abs(np.asarray(pose) - np.asarray(target)).max() > FOLLOW_TOLERANCE):
         return np.asarray(rate, float).copy(), np.asarray(acceleration, float).copy()
     return np.asarray(target_rate, float).copy(), np.asarray(target_acceleration, float).copy()
 
@@ -372,12 +373,12 @@ def supervise(params: SupervisorParams, state: SupervisorState, t: float, cue,
         target_acceleration = gain * (dds / T**2) * state.return_from
     else:
         cue = np.asarray(cue, dtype=float)
-        if not np.all(np.isfinite(cue)):  # cannot come from validated telemetry; never passed on
+        if not np.isfinite(cue).all():  # cannot come from validated telemetry; never passed on
             log(Intervention(t, "non-finite cue replaced by neutral"))
             cue = np.zeros(6)
         limit = np.asarray(params.pose_limit, dtype=float)
-        clipped = np.clip(cue, -limit, limit)
-        active[0] = bool(np.any(clipped != cue))
+        clipped = np.minimum(np.maximum(cue, -limit), limit)  # np.clip, without its wrapper
+        active[0] = bool((clipped != cue).any())
         lower, upper = stroke_limits
         scale, clipped = limit_to_strokes(clipped, strokes_of, lower + params.stroke_margin,
                                           upper - params.stroke_margin,
