@@ -131,7 +131,15 @@ class TiltAngles(LeafSystem):
         self.DeclareVectorOutputPort(name="tilt_target", size=2, calc=self._calc)
 
     def _calc(self, context, output: BasicVector) -> None:
-        output.SetFromVector(tilt_angles(self._force.Eval(context), self.gravity, self.angle_limit))
+        # tilt_angles on one sample, its clips on Python floats (the same IEEE operations;
+        # numpy's wrappers cost more than the arithmetic here) and numpy's arcsin on the
+        # same two-element array: bit-identical to tilt_angles, and runs twice per live tick.
+        f_x, f_y = self._force.Eval(context).tolist()
+        g, limit = self.gravity, self.angle_limit
+        roll, pitch = np.arcsin(np.array([min(max(f_y / g, -1.0), 1.0),
+                                          min(max(f_x / g, -1.0), 1.0)])).tolist()
+        output.SetFromVector([min(max(roll * 1.0, -limit), limit),
+                              min(max(pitch * -1.0, -limit), limit)])
 
 
 class RateLimiter(LeafSystem):
@@ -154,9 +162,12 @@ class RateLimiter(LeafSystem):
         self.DeclareStateOutputPort("rate_limited", state)
 
     def _update(self, context, discrete_state) -> None:
-        previous = context.get_discrete_state_vector().value()
+        # rate_limit on Python floats (the same IEEE operations, bit-identical).
+        previous = context.get_discrete_state_vector().value().tolist()
+        step = self.max_rate * self.period
         discrete_state.get_mutable_vector().SetFromVector(
-            rate_limit(previous, self._target.Eval(context), self.max_rate, self.period))
+            [y + min(max(u - y, -step), step)
+             for y, u in zip(previous, self._target.Eval(context).tolist())])
 
 
 class HeadCentredPose(LeafSystem):
