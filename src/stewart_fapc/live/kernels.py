@@ -27,7 +27,7 @@ import math
 import numpy as np
 
 from stewart_fapc.control.laws.tick_kernel_parts import compiled
-from stewart_fapc.live.supervisor_law import CATCH_UP_TICKS
+from stewart_fapc.live.supervisor_law import CATCH_UP_TICKS, FOLLOW_TOLERANCE
 from stewart_fapc.platform import kinematics
 
 NUM_LEGS = kinematics.NUM_LEGS
@@ -112,6 +112,50 @@ def _limit_into(pose, rate, previous_target, target, h, v_max, a_max, catch_up_t
     return flags
 
 
+@compiled
+def _running_target_into(cue, limit, neutral, base, platform, home, lower, upper, weight, poses,
+                         lengths, out):
+    """The live cue's target (supervise, RUNNING): clip to the pose box, the stroke test at
+    scale 1, times the weight, into out (6,). Returns -1 for a non-finite cue (nothing
+    written), else bit 0: the pose box clipped, bit 1: the strokes do not fit (out is the
+    clipped cue, unweighted: the caller bisects the scale)."""
+    for j in range(6):
+        if not math.isfinite(cue[j]):
+            return -1
+    flags = 0
+    for j in range(6):
+        value = cue[j] if cue[j] >= -limit[j] else -limit[j]  # np.maximum(cue, -limit)
+        value = value if value <= limit[j] else limit[j]  # np.minimum(..., limit)
+        if value != cue[j]:
+            flags |= 1
+        out[j] = value
+        poses[0, j] = neutral[j] + 1.0 * value
+    _lengths_into(poses, base, platform, lengths)
+    for i in range(lengths.shape[1]):
+        x = lengths[0, i] - home[i]
+        if not (math.isfinite(x) and x >= lower and x <= upper):
+            return flags | 2
+    for j in range(6):
+        out[j] = weight * out[j]
+    return flags
+
+
+@compiled
+def _follow_into(pose, target, target_rate, target_acceleration, analytic, tolerance, out):
+    """feedforward_motion into rows 3, 4 of out (rows 1, 2: the limiter's rate and
+    acceleration): the analytic derivatives when ``analytic`` (a blend the limiter passed on)
+    and max |pose - target| <= tolerance, else the limiter's."""
+    if analytic:
+        largest = 0.0
+        for j in range(6):
+            difference = abs(pose[j] - target[j])
+            largest = difference if difference > largest else largest
+        analytic = not largest > tolerance
+    for j in range(6):
+        out[3, j] = target_rate[j] if analytic else out[1, j]
+        out[4, j] = target_acceleration[j] if analytic else out[2, j]
+
+
 def _vector(value) -> np.ndarray:
     return np.ascontiguousarray(value, dtype=float)
 
@@ -163,7 +207,8 @@ class SupervisorKernels:
         self.neutral = np.ascontiguousarray(neutral, dtype=float)
         self.home = np.ascontiguousarray(home_lengths, dtype=float)
         self._poses, self._lengths = np.empty((1, 6)), np.empty((1, NUM_LEGS))
-        self._limited = np.empty((3, 6))
+        self._limited = np.empty((5, 6))
+        self._zeros = np.zeros(6)
 
     def inside(self, scales, cue, lower: float, upper: float) -> np.ndarray:
         """(M,) bool: every stroke of the offset s cue finite and in [lower, upper], per s."""
@@ -181,6 +226,34 @@ class SupervisorKernels:
                             _vector(target), float(h), _vector(v_max), _vector(a_max),
                             float(CATCH_UP_TICKS), out)
         return out[0].copy(), out[1].copy(), out[2].copy(), bool(flags & 1), bool(flags & 2)
+
+    def running_target(self, cue, limit, lower: float, upper: float, weight: float):
+        """The RUNNING tick's target from the live cue (``supervise``): (code, target):
+        code -1 for a non-finite cue (target None), else bit 0 the pose box clipped and bit
+        1 the strokes do not fit at scale 1 (target: the clipped cue, unweighted)."""
+        out = np.empty(6)
+        code = _running_target_into(_vector(cue), _vector(limit), self.neutral, self.base,
+                                    self.platform, self.home, float(lower), float(upper),
+                                    float(weight), self._poses, self._lengths, out)
+        return int(code), (None if code < 0 else out)
+
+    def limit_and_follow(self, pose, rate, previous_target, target, h, v_max, a_max,
+                         target_rate, target_acceleration):
+        """``rate_acceleration_limit`` then ``feedforward_motion`` (the law's order): (pose,
+        rate, acceleration, velocity limit acted, acceleration limit acted, feedforward rate,
+        feedforward acceleration)."""
+        out = self._limited
+        target = _vector(target)
+        flags = _limit_into(_vector(pose), _vector(rate), _vector(previous_target), target,
+                            float(h), _vector(v_max), _vector(a_max), float(CATCH_UP_TICKS),
+                            out)
+        analytic = target_rate is not None and flags == 0
+        zeros = self._zeros
+        _follow_into(out[0], target, zeros if target_rate is None else _vector(target_rate),
+                     zeros if target_acceleration is None else _vector(target_acceleration),
+                     analytic, FOLLOW_TOLERANCE, out)
+        rows = out.copy()
+        return rows[0], rows[1], rows[2], bool(flags & 1), bool(flags & 2), rows[3], rows[4]
 
 
 __all__ = ["PoseReferenceKernel", "SupervisorKernels", "leg_lengths"]

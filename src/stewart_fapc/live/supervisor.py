@@ -86,6 +86,7 @@ class SafetySupervisor(LeafSystem):
         # The law's stroke test and limiter, compiled (bit-identical here; live.kernels).
         self.kernels = SupervisorKernels(geometry, self.neutral, self._home_lengths)
         self.interventions = []
+        self._last = None  # (state vector bytes, SupervisorState) of the last update
         period = float(params.period)
         self._cue = self.DeclareVectorInputPort(name="pose_cue", size=6)
         self._age = self.DeclareVectorInputPort(name="telemetry_age", size=1)
@@ -115,6 +116,7 @@ class SafetySupervisor(LeafSystem):
         """At rest at the parked pose (own or root context); clears ``interventions``."""
         context = self._own(context, mutable=True)
         context.SetDiscreteState(self._state, self._initial())
+        self._last = None
         for name, value in self._initial_outputs().items():
             context.SetDiscreteState(self._groups[name], value)
         self.interventions.clear()
@@ -132,8 +134,18 @@ class SafetySupervisor(LeafSystem):
         return (kinematics.inverse_kinematics(self.neutral + offset, self.geometry, check=False)
                 - self._home_lengths)
 
+    def _decoded(self, vector) -> law.SupervisorState:
+        """``law.state_from_vector(vector)``, decoded once: the state this block's last update
+        wrote is kept with its vector's bytes and reused while a context holds exactly that
+        vector (the decode, a 16-field dataclass, was a sixth of the supervisor's tick)."""
+        key = vector.tobytes()
+        last = self._last
+        if last is not None and last[0] == key:
+            return last[1]
+        return law.state_from_vector(vector)
+
     def _update(self, context, discrete_state) -> None:
-        current = law.state_from_vector(context.get_discrete_state(self._state).value())
+        current = self._decoded(context.get_discrete_state(self._state).value())
         t = context.get_time()
         tick_time = self.params.period * round(t / self.params.period)
         new, output, events = law.supervise(
@@ -142,7 +154,9 @@ class SafetySupervisor(LeafSystem):
             self.parked, self.strokes_of, self.stroke_limits, kernels=self.kernels)
         self.interventions.extend(events)
         groups, put = self._groups, discrete_state.set_value
-        put(self._state, law.state_to_vector(new))
+        vector = law.state_to_vector(new)
+        put(self._state, vector)
+        self._last = (vector.tobytes(), new)
         put(groups["pose"], new.pose + self.neutral)
         put(groups["pose_rate"], new.rate)
         put(groups["pose_acceleration"], output.acceleration)

@@ -373,24 +373,38 @@ def supervise(params: SupervisorParams, state: SupervisorState, t: float, cue,
         target_acceleration = gain * (dds / T**2) * state.return_from
     else:
         cue = np.asarray(cue, dtype=float)
-        if not np.isfinite(cue).all():  # cannot come from validated telemetry; never passed on
-            log(Intervention(t, "non-finite cue replaced by neutral"))
-            cue = np.zeros(6)
         limit = np.asarray(params.pose_limit, dtype=float)
-        clipped = np.minimum(np.maximum(cue, -limit), limit)  # np.clip, without its wrapper
-        active[0] = bool((clipped != cue).any())
         lower, upper = stroke_limits
-        scale, clipped = limit_to_strokes(clipped, strokes_of, lower + params.stroke_margin,
-                                          upper - params.stroke_margin,
-                                          inside=None if kernels is None else kernels.inside)
-        active[1] = scale < 1.0
+        lower, upper = lower + params.stroke_margin, upper - params.stroke_margin
         weight = _weight(state, t, params)
-        target = weight * clipped
+        code = -1
+        if kernels is not None:  # the common case compiled: a finite cue that fits
+            code, target = kernels.running_target(cue, limit, lower, upper, weight)
+        if code >= 0 and not code & 2:
+            active[0] = bool(code & 1)
+        else:
+            if not np.isfinite(cue).all():  # cannot come from validated telemetry; never passed on
+                log(Intervention(t, "non-finite cue replaced by neutral"))
+                cue = np.zeros(6)
+            clipped = np.minimum(np.maximum(cue, -limit), limit)  # np.clip, without its wrapper
+            active[0] = bool((clipped != cue).any())
+            scale, clipped = limit_to_strokes(clipped, strokes_of, lower, upper,
+                                              inside=None if kernels is None else kernels.inside)
+            active[1] = scale < 1.0
+            target = weight * clipped
     v_max = np.asarray(params.velocity_limit, dtype=float)
     a_max = np.asarray(params.acceleration_limit, dtype=float)
-    limiter = rate_acceleration_limit if kernels is None else kernels.rate_acceleration_limit
-    pose, rate, acceleration, active[2], active[3] = limiter(
-        state.pose, state.rate, state.target, target, params.period, v_max, a_max)
+    if kernels is None:
+        pose, rate, acceleration, active[2], active[3] = rate_acceleration_limit(
+            state.pose, state.rate, state.target, target, params.period, v_max, a_max)
+        ff_rate, ff_acceleration = feedforward_motion(
+            pose, rate, acceleration, target, target_rate, target_acceleration,
+            active[2] or active[3])
+    else:  # the same two laws compiled
+        (pose, rate, acceleration, active[2], active[3], ff_rate,
+         ff_acceleration) = kernels.limit_and_follow(
+            state.pose, state.rate, state.target, target, params.period, v_max, a_max,
+            target_rate, target_acceleration)
     for name, was, now in zip(LIMITERS, state.active, active):
         if now != was:
             detail = ""
@@ -398,8 +412,6 @@ def supervise(params: SupervisorParams, state: SupervisorState, t: float, cue,
                 dofs = np.flatnonzero(np.abs(np.asarray(cue, float)) > np.asarray(params.pose_limit))
                 detail = " (" + ", ".join(DOFS[j] for j in dofs) + ")"
             log(Intervention(t, f"{name} {'acting' if now else 'released'}{detail}"))
-    ff_rate, ff_acceleration = feedforward_motion(pose, rate, acceleration, target, target_rate,
-                                                  target_acceleration, active[2] or active[3])
     state = replace(state, pose=pose, rate=rate, target=np.asarray(target, dtype=float).copy(),
                     active=tuple(active))
     return state, SupervisorOutput(pose=pose, rate=rate, acceleration=acceleration,
