@@ -127,6 +127,11 @@ def test_supervise_with_the_kernels_equals_the_numpy_law(geometry):
         cue = 0.97 * cue + rng.normal(0, 0.02, 6) * BOX
         if 100 < k < 140:  # surge and pitch past the pose box, together past the strokes
             cue = cue + BOX * [1.4, 0.0, 0.0, 0.0, 1.4, 0.0]
+        if k == 150:  # cannot come from validated telemetry; replaced by neutral
+            cue = cue.copy()
+            cue[2] = np.nan
+        elif k == 151:
+            cue = np.zeros(6)
         age = 0.5 if 180 <= k < 220 else 0.005  # a 0.4 s gap: return, then fade in
         run = k < 280
         results = []
@@ -145,5 +150,45 @@ def test_supervise_with_the_kernels_equals_the_numpy_law(geometry):
     assert reasons[1] == reasons[0]
     joined = " | ".join(reasons[0])
     for reason in ("pose limit acting", "stroke limit acting", "velocity limit acting",
-                   "watchdog", "fading the cue in", "park requested"):
+                   "watchdog", "fading the cue in", "park requested", "non-finite cue"):
         assert reason in joined
+
+
+def test_running_target_codes_by_hand(geometry):
+    dut = SafetySupervisor(law.SupervisorParams(period=H), geometry)
+    limit = np.asarray(law.SupervisorParams().pose_limit)
+    lower, upper = geometry.stroke_lower + 0.02, geometry.stroke_upper - 0.02
+    code, target = dut.kernels.running_target(np.full(6, 0.01), limit, lower, upper, 0.5)
+    assert code == 0
+    np.testing.assert_array_equal(target, np.full(6, 0.005))  # fits: weight * cue
+    cue = np.array([0.3, 0, 0, 0, 0, 0])  # surge past the 0.25 m box, which the strokes allow
+    code, target = dut.kernels.running_target(cue, limit, lower, upper, 1.0)
+    assert code == 1
+    np.testing.assert_array_equal(target, [0.25, 0, 0, 0, 0, 0])
+    cue = np.array([0.25, 0, 0, 0, 0.35, 0])  # in the box, past the strokes: bit 1, unweighted
+    code, target = dut.kernels.running_target(cue, limit, lower, upper, 0.5)
+    assert code == 2
+    np.testing.assert_array_equal(target, cue)
+    assert dut.kernels.running_target(np.array([0, 0, np.inf, 0, 0, 0]), limit, lower, upper,
+                                      1.0) == (-1, None)
+
+
+def test_limit_and_follow_equals_the_two_laws(geometry):
+    dut = SafetySupervisor(law.SupervisorParams(period=H), geometry)
+    v_max, a_max = np.full(6, 0.8), np.full(6, 8.0)
+    rng = np.random.default_rng(13)
+    analytic_used = 0
+    for n in range(400):
+        pose, rate = rng.normal(0, 0.01, 6), rng.normal(0, 0.05, 6)
+        previous = pose + rng.normal(0, 1e-4, 6) * (n % 2)  # every other: on the target
+        target = previous + rate * H
+        blend = (rng.normal(0, 0.05, 6), rng.normal(0, 0.5, 6)) if n % 3 else (None, None)
+        expected = law.rate_acceleration_limit(pose, rate, previous, target, H, v_max, a_max)
+        ff = law.feedforward_motion(expected[0], expected[1], expected[2], target, *blend,
+                                    expected[3] or expected[4])
+        got = dut.kernels.limit_and_follow(pose, rate, previous, target, H, v_max, a_max, *blend)
+        for a, b in zip(got[:3] + got[5:], expected[:3] + ff):
+            np.testing.assert_array_equal(a, b)
+        assert got[3:5] == expected[3:]
+        analytic_used += blend[0] is not None and np.array_equal(ff[0], blend[0])
+    assert analytic_used > 50  # the analytic derivatives were passed on, not only the limiter's
