@@ -189,6 +189,7 @@ class PoseReferenceKernel:
         self.period = float(period)
         self.home = np.ascontiguousarray(home_lengths, dtype=float)
         self._poses, self._lengths = np.empty((3, 6)), np.empty((3, NUM_LEGS))
+        self(kinematics.home_pose(geometry), np.zeros(6), np.zeros(6))  # load before a tick
 
     def __call__(self, q, qd, qdd) -> np.ndarray:
         out = np.empty((3, NUM_LEGS))
@@ -209,6 +210,18 @@ class SupervisorKernels:
         self._poses, self._lengths = np.empty((1, 6)), np.empty((1, NUM_LEGS))
         self._limited = np.empty((5, 6))
         self._zeros = np.zeros(6)
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """Call every kernel once, so that Numba compiles or loads them (milliseconds) when
+        the block is built, not in a tick (a first call in the run took 10 ms, measured)."""
+        zeros, ones = np.zeros(6), np.ones(6)
+        self.inside(np.array([1.0]), zeros, -1.0, 1.0)
+        self.rate_acceleration_limit(zeros, zeros, zeros, zeros, 0.01, ones, ones)
+        self.running_target(zeros, ones, -1.0, 1.0, 1.0)
+        self.running_target(np.full(6, np.nan), ones, -1.0, 1.0, 1.0)
+        self.limit_and_follow(zeros, zeros, zeros, zeros, 0.01, ones, ones, None, None)
+        self.limit_and_follow(zeros, zeros, zeros, zeros, 0.01, ones, ones, zeros, zeros)
 
     def inside(self, scales, cue, lower: float, upper: float) -> np.ndarray:
         """(M,) bool: every stroke of the offset s cue finite and in [lower, upper], per s."""
