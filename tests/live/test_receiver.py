@@ -97,3 +97,26 @@ def test_accepts_only_the_configured_peer(link):
 def test_bad_offset_is_refused(link):
     with pytest.raises(ValueError, match="offset"):
         TelemetryReceiver(link[0], H, offset=H)
+
+
+def test_a_poll_at_offset_zero_stamped_one_lead_later_gives_the_same_age(link):
+    """The live diagram's receiver polls at t_{k-1} and stamps t_{k-1} + L: the age equals
+    that of a receiver polling at t_{k-1} + L, bit for bit (k h + L is one double either way)."""
+    receiver, sender = link
+    lead = 1e-5
+    ages = []
+    for offset, stamp in ((lead, 0.0), (0.0, lead)):
+        dut = TelemetryReceiver(receiver, H, offset=offset, stamp_lead=stamp)
+        simulator = Simulator(dut)
+        simulator.Initialize()
+        context = simulator.get_context()
+        simulator.AdvanceTo(0.5 * H)
+        sender.send(p.encode(p.TELEMETRY, 0 if offset else 1, 0.01 if offset else 0.02, VALUES))
+        assert receiver.wait(1.0)
+        simulator.AdvanceTo(1.5 * H)  # the poll of t = h (+ L) reads it
+        ages.append(float(dut.GetOutputPort("telemetry_age").Eval(context)[0]))
+        np.testing.assert_array_equal(dut.GetOutputPort("specific_force").Eval(context),
+                                      VALUES[:3])
+    assert ages[0] == ages[1] == 1.5 * H - (H + lead)
+    with pytest.raises(ValueError, match="stamp_lead"):
+        TelemetryReceiver(receiver, H, stamp_lead=H)
