@@ -35,6 +35,6 @@ def test_a_short_run_writes_every_block_and_phase(script, tmp_path):
     for name in ("receiver", "washout", "supervisor", "pose_reference", "feedforward",
                  "controller", "plant", "drake", "total_cpu", "total_wall"):
         assert blocks[name]["ticks"] == running and blocks[name]["p50_ms"] >= 0.0, name
-    assert blocks["callbacks_per_tick"] == 16  # the Python callbacks of one running tick
+    assert blocks["callbacks_per_tick"] == 15  # the Python callbacks of one running tick
     with pytest.raises(SystemExit):
         script.main(["--drive", "0"])

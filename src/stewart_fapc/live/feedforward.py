@@ -83,13 +83,24 @@ class LiveFeedforward(LeafSystem):
             self.DeclarePeriodicDiscreteUpdateEvent(period_sec=period,
                                                     offset_sec=period - 0.5 * lead,
                                                     update=self._update)
+        if self.law is None:  # u_ff straight from the motion: one Python callback per tick
+            self.DeclareVectorOutputPort(name="feedforward_force", size=6,
+                                         calc=self._calc_nominal_force,
+                                         prerequisites_of_calc=motion)
+            return
         self._cache = self.declare_cache("nominal u_ff and regressor", self._calc_nominal,
                                          prerequisites_of_calc=motion)
-        prerequisites = {self.cache_ticket(self._cache)}
-        if self.law is not None:
-            prerequisites.add(self.xd_ticket())
         self.DeclareVectorOutputPort(name="feedforward_force", size=6, calc=self._calc_force,
-                                     prerequisites_of_calc=prerequisites)
+                                     prerequisites_of_calc={self.cache_ticket(self._cache),
+                                                            self.xd_ticket()})
+
+    def _calc_nominal_force(self, context, output) -> None:
+        q, qd, qdd = (port.Eval(context) for port in self._inputs)
+        try:
+            output.SetFromVector(self._forces(q, qd, qdd))
+        except ValueError as error:
+            raise RuntimeError(f"{self.get_name()} at t = {context.get_time():.6g} s: "
+                               f"{error}") from error
 
     def _calc_nominal(self, context, value) -> None:
         q, qd, qdd = (port.Eval(context) for port in self._inputs)
