@@ -3,7 +3,7 @@ supervisor's stroke test and rate/acceleration limiter.
 
 Each is the per-pose scalar form of the numpy law it replaces, compiled by Numba, for the
 few poses of one live tick (numpy's per-call overhead, a few microseconds per operation on
-6-vectors, was most of the tick's cost; docs/live.md, "Where the tick's time goes"):
+6-vectors, was most of the tick's cost; docs/live.md, "The tick's cost, by block"):
 
 * :func:`leg_lengths` - :func:`stewart_fapc.platform.kinematics.inverse_kinematics`
   (``check=False``) of N poses: L_i = |d + R p_i - b_i| with R = Rx Ry Rz (paper Eq. 1-2,
@@ -11,10 +11,12 @@ few poses of one live tick (numpy's per-call overhead, a few microseconds per op
   ``bryant_rotation`` writes them, R p_i summed j = 0, 1, 2 as ``einsum``, d + R p_i - b_i,
   the squares summed left to right as ``np.linalg.norm``), so on this machine it is
   bit for bit the numpy law's (checked at 20000 random poses; the tests hold it to 1e-15 m);
-* :func:`pose_reference` - :func:`stewart_fapc.live.supervisor.reference_from_pose`;
-* :func:`strokes_inside` - the test of
-  :func:`stewart_fapc.live.supervisor_law.limit_to_strokes` on the ray s cue from neutral;
-* :func:`rate_acceleration_limit` - :func:`stewart_fapc.live.supervisor_law.rate_acceleration_limit`.
+* :class:`PoseReferenceKernel` - :func:`stewart_fapc.live.supervisor.reference_from_pose`;
+* :class:`SupervisorKernels` - for :func:`stewart_fapc.live.supervisor_law.supervise`
+  (``kernels=``): the stroke test of ``limit_to_strokes`` on the ray s cue from neutral
+  (``inside``), ``rate_acceleration_limit``, the live cue's target (box clip, stroke test at
+  scale 1, weight: ``running_target``) and the limiter followed by ``feedforward_motion``
+  (``limit_and_follow``); the rare bisection of a cue past the strokes stays in the law.
 
 The elementwise laws (the limiter, the differences of the reference) are IEEE operations in
 the same order as numpy's, so they are bit-identical wherever the leg lengths are. No Drake.

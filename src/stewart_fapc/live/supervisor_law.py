@@ -3,7 +3,9 @@
 Pure numpy, no Drake, no sockets, no clock: one call of :func:`supervise` per
 control tick k (period h) maps the cue (the washout's pose offset from neutral),
 the age of the newest valid telemetry sample and the run request to the
-commanded pose offset dq[k], its rate and acceleration. Modes:
+commanded pose offset dq[k], its rate and acceleration (the block passes ``kernels``,
+compiled twins of the per-tick numerics, :mod:`stewart_fapc.live.kernels`: the same numbers,
+a fifth of the time). Modes:
 
 * ``PARKED`` - holds the parked pose (every leg at ``stroke_lower + park_margin``,
   pure heave). With the run requested and not latched, it starts:
