@@ -7,7 +7,9 @@ benchmark's drive per tick, sent from this process and awaited, bounded, before 
 ``--drive`` s of drive, then ``--silence`` s without packets (the watchdog's return to
 neutral), then the run request 0 (the park). Each tick is the runner's
 ``simulator.AdvanceTo(k h - L/8)``, timed with the thread's CPU clock
-(``time.thread_time_ns``), so a preemption on a loaded machine does not count.
+(``time.thread_time_ns``), so a preemption on a loaded machine does not count; the
+collector is paused during the ticks, as the runner does. Unpaced ticks run with warm caches:
+a paced tick (a 6-8 ms sleep before it) costs more (docs/live.md).
 
 Two passes over the same ticks, each on a fresh diagram:
 
@@ -19,7 +21,8 @@ Two passes over the same ticks, each on a fresh diagram:
    the same clock, **exclusive** of the callbacks it triggers (a port it evaluates), summed
    per block per tick (on ``perf_counter_ns``: the CPU clock costs 2.5 us a call here):
    ``receiver``, ``washout`` (its Python blocks; its linear filters are
-   Drake's C++ primitives, counted in ``drake``), ``supervisor``, ``pose_reference``,
+   Drake's C++ primitives, counted in ``drake`` or in the block whose input pulls them:
+   the supervisor's cue), ``supervisor``, ``pose_reference``,
    ``feedforward``, ``controller``, ``plant`` (MuJoCo's steps included); ``drake`` is the
    rest of the tick (the simulator's event handling, the C++ primitives, the log sink, the
    C++/Python transitions, the wrappers' own cost). p50/p99/max per block per tick; the
