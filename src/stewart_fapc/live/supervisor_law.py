@@ -3,7 +3,9 @@
 Pure numpy, no Drake, no sockets, no clock: one call of :func:`supervise` per
 control tick k (period h) maps the cue (the washout's pose offset from neutral),
 the age of the newest valid telemetry sample and the run request to the
-commanded pose offset dq[k], its rate and acceleration. Modes:
+commanded pose offset dq[k], its rate and acceleration (the block passes ``kernels``,
+compiled twins of the per-tick numerics, :mod:`stewart_fapc.live.kernels`: the same numbers,
+a fifth of the time). Modes:
 
 * ``PARKED`` - holds the parked pose (every leg at ``stroke_lower + park_margin``,
   pure heave). With the run requested and not latched, it starts:
@@ -158,13 +160,14 @@ def state_to_vector(state: SupervisorState) -> np.ndarray:
 def state_from_vector(vector) -> SupervisorState:
     """The supervisor state from its discrete-state vector (the inverse of its packing)."""
     v = np.asarray(vector, dtype=float)
-    return SupervisorState(mode=int(round(v[0])), latched=bool(v[1] > 0.5), mode_start=float(v[2]),
-                           blend_from=v[3:9].copy(), weight_from=float(v[9]),
-                           weight_to=float(v[10]), weight_start=float(v[11]),
+    s = v[:12].tolist() + [0.0] * 18 + v[30:].tolist()  # the scalars as Python floats
+    return SupervisorState(mode=int(round(s[0])), latched=s[1] > 0.5, mode_start=s[2],
+                           blend_from=v[3:9].copy(), weight_from=s[9],
+                           weight_to=s[10], weight_start=s[11],
                            pose=v[12:18].copy(), rate=v[18:24].copy(), target=v[24:30].copy(),
-                           active=tuple(bool(x > 0.5) for x in v[30:30 + len(LIMITERS)]),
-                           returning=bool(v[34] > 0.5), return_from=v[35:41].copy(),
-                           return_weight=float(v[41]))
+                           active=tuple(x > 0.5 for x in s[30:30 + len(LIMITERS)]),
+                           returning=s[34] > 0.5, return_from=v[35:41].copy(),
+                           return_weight=s[41])
 
 
 @dataclass(frozen=True)
@@ -219,15 +222,20 @@ def time_optimal_return_time(distance, v_max, a_max) -> float:
 
 
 def limit_to_strokes(cue, strokes_of, lower: float, upper: float, points: int = 16,
-                     rounds: int = 2):
+                     rounds: int = 2, inside=None):
     """(scale in [0, 1], scale * cue): the largest scale on a grid of ``points`` per round,
     refined ``rounds`` times (resolution points^-rounds, 1/256 by default), whose pose
     offset keeps ``strokes_of(dq)`` within [lower, upper]; 1 if the cue fits.
     ``strokes_of`` takes (6,) or a batch (N, 6) of offsets; being inside is assumed
-    monotone in the scale (true near neutral, where the strokes are monotone along a ray)."""
+    monotone in the scale (true near neutral, where the strokes are monotone along a ray).
+    ``inside(scales, cue, lower, upper) -> (M,) bool``, if given, replaces the test on
+    ``strokes_of`` (a compiled twin: :class:`stewart_fapc.live.kernels.SupervisorKernels`)."""
     cue = np.asarray(cue, dtype=float)
+    test = inside
 
     def inside(scales):
+        if test is not None:
+            return test(scales, cue, lower, upper)
         x = np.atleast_2d(strokes_of(np.outer(scales, cue)))
         return np.all(np.isfinite(x) & (x >= lower) & (x <= upper), axis=1)
 
@@ -275,17 +283,20 @@ def feedforward_motion(pose, rate, acceleration, target, target_rate, target_acc
     dq'[k] = (dq[k] - dq[k-1]) / h and dq''[k] = (dq'[k] - dq'[k-1]) / h, which lag the
     analytic ones by h / 2 and h."""
     if (target_rate is None or limited
-            or np.max(np.abs(np.asarray(pose) - np.asarray(target))) > FOLLOW_TOLERANCE):
+            or np.abs(np.asarray(pose) - np.asarray(target)).max() > FOLLOW_TOLERANCE):
         return np.asarray(rate, float).copy(), np.asarray(acceleration, float).copy()
     return np.asarray(target_rate, float).copy(), np.asarray(target_acceleration, float).copy()
 
 
 def supervise(params: SupervisorParams, state: SupervisorState, t: float, cue,
-              telemetry_age: float, run: bool, parked_offset, strokes_of, stroke_limits):
+              telemetry_age: float, run: bool, parked_offset, strokes_of, stroke_limits,
+              kernels=None):
     """One tick at time ``t`` (s). ``cue`` (6,) the washout's pose offset (m, rad),
     ``telemetry_age`` (s) since the newest valid packet (inf: none yet), ``run``
     False to park, ``parked_offset`` (6,), ``strokes_of(dq) -> (6,)`` m, and
-    ``stroke_limits`` (lower, upper) m. Returns (state, :class:`SupervisorOutput`,
+    ``stroke_limits`` (lower, upper) m. ``kernels``: compiled twins of the stroke test and
+    the limiter for ``strokes_of`` (:class:`stewart_fapc.live.kernels.SupervisorKernels`;
+    None: the numpy laws of this module). Returns (state, :class:`SupervisorOutput`,
     [:class:`Intervention`])."""
     events = []
     log = events.append
@@ -364,22 +375,38 @@ def supervise(params: SupervisorParams, state: SupervisorState, t: float, cue,
         target_acceleration = gain * (dds / T**2) * state.return_from
     else:
         cue = np.asarray(cue, dtype=float)
-        if not np.all(np.isfinite(cue)):  # cannot come from validated telemetry; never passed on
-            log(Intervention(t, "non-finite cue replaced by neutral"))
-            cue = np.zeros(6)
         limit = np.asarray(params.pose_limit, dtype=float)
-        clipped = np.clip(cue, -limit, limit)
-        active[0] = bool(np.any(clipped != cue))
         lower, upper = stroke_limits
-        scale, clipped = limit_to_strokes(clipped, strokes_of, lower + params.stroke_margin,
-                                          upper - params.stroke_margin)
-        active[1] = scale < 1.0
+        lower, upper = lower + params.stroke_margin, upper - params.stroke_margin
         weight = _weight(state, t, params)
-        target = weight * clipped
+        code = -1
+        if kernels is not None:  # the common case compiled: a finite cue that fits
+            code, target = kernels.running_target(cue, limit, lower, upper, weight)
+        if code >= 0 and not code & 2:
+            active[0] = bool(code & 1)
+        else:
+            if not np.isfinite(cue).all():  # cannot come from validated telemetry; never passed on
+                log(Intervention(t, "non-finite cue replaced by neutral"))
+                cue = np.zeros(6)
+            clipped = np.minimum(np.maximum(cue, -limit), limit)  # np.clip, without its wrapper
+            active[0] = bool((clipped != cue).any())
+            scale, clipped = limit_to_strokes(clipped, strokes_of, lower, upper,
+                                              inside=None if kernels is None else kernels.inside)
+            active[1] = scale < 1.0
+            target = weight * clipped
     v_max = np.asarray(params.velocity_limit, dtype=float)
     a_max = np.asarray(params.acceleration_limit, dtype=float)
-    pose, rate, acceleration, active[2], active[3] = rate_acceleration_limit(
-        state.pose, state.rate, state.target, target, params.period, v_max, a_max)
+    if kernels is None:
+        pose, rate, acceleration, active[2], active[3] = rate_acceleration_limit(
+            state.pose, state.rate, state.target, target, params.period, v_max, a_max)
+        ff_rate, ff_acceleration = feedforward_motion(
+            pose, rate, acceleration, target, target_rate, target_acceleration,
+            active[2] or active[3])
+    else:  # the same two laws compiled
+        (pose, rate, acceleration, active[2], active[3], ff_rate,
+         ff_acceleration) = kernels.limit_and_follow(
+            state.pose, state.rate, state.target, target, params.period, v_max, a_max,
+            target_rate, target_acceleration)
     for name, was, now in zip(LIMITERS, state.active, active):
         if now != was:
             detail = ""
@@ -387,8 +414,6 @@ def supervise(params: SupervisorParams, state: SupervisorState, t: float, cue,
                 dofs = np.flatnonzero(np.abs(np.asarray(cue, float)) > np.asarray(params.pose_limit))
                 detail = " (" + ", ".join(DOFS[j] for j in dofs) + ")"
             log(Intervention(t, f"{name} {'acting' if now else 'released'}{detail}"))
-    ff_rate, ff_acceleration = feedforward_motion(pose, rate, acceleration, target, target_rate,
-                                                  target_acceleration, active[2] or active[3])
     state = replace(state, pose=pose, rate=rate, target=np.asarray(target, dtype=float).copy(),
                     active=tuple(active))
     return state, SupervisorOutput(pose=pose, rate=rate, acceleration=acceleration,
