@@ -7,6 +7,7 @@ and returns a matplotlib Figure; :func:`save_figure` writes a PNG atomically.
 from __future__ import annotations
 
 import io
+import weakref
 from pathlib import Path
 
 import matplotlib
@@ -23,12 +24,39 @@ POSE_LABELS = ["surge u (mm)", "sway v (mm)", "heave w (mm)", "roll α (deg)", "
                "yaw γ (deg)"]
 
 
+# Figures placed by fixed_layout: saved as they are (one draw), not cropped to a tight bbox.
+_FIXED = weakref.WeakSet()
+
+
 def save_figure(figure, path) -> Path:
-    """Write ``figure`` as a PNG (110 dpi) atomically to ``path``, close it, and return the path."""
+    """Write ``figure`` as a PNG (110 dpi) atomically to ``path``, close it, and return the path.
+
+    A figure laid out by :func:`fixed_layout` is drawn once, as it is; any other is cropped
+    to its tight bounding box (``bbox_inches="tight"``: matplotlib draws it twice)."""
     buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
+    figure.savefig(buffer, format="png", dpi=110,
+                   bbox_inches=None if figure in _FIXED else "tight")
     plt.close(figure)
     return atomic_write_bytes(Path(path), buffer.getvalue())
+
+
+def fixed_layout(figure, left=0.85, right=0.2, top=0.35, bottom=0.55, hspace=0.55, wspace=0.0):
+    """Place ``figure``'s grid of axes at fixed margins and gaps (inches), and save it without
+    a tight bbox (:func:`save_figure`): no layout pass at draw time (``tight_layout`` and
+    ``bbox_inches="tight"`` each measure every text of the figure once more).
+
+    ``left``: room for the y tick labels (up to 6 characters at 10 pt) and the y label;
+    ``top``: for a title; ``bottom``: for the x tick labels and the x label; ``hspace`` and
+    ``wspace``: between rows (a title and tick labels) and columns. Returns the figure."""
+    width, height = figure.get_size_inches()
+    rows, columns = figure.axes[0].get_subplotspec().get_gridspec().get_geometry()
+    axes_height = (height - top - bottom - (rows - 1) * hspace) / rows
+    axes_width = (width - left - right - (columns - 1) * wspace) / columns
+    figure.subplots_adjust(left=left / width, right=1 - right / width, bottom=bottom / height,
+                           top=1 - top / height, hspace=hspace / axes_height,
+                           wspace=wspace / axes_width)
+    _FIXED.add(figure)
+    return figure
 
 
 def label(result: SimulationResult) -> str:
@@ -66,7 +94,7 @@ def reference_figure(result: SimulationResult):
     _per_actuator(axes[1], result.times("desired_stroke"), result["desired_stroke"], 1e3,
                   "actuator references x_d (stroke from mid-stroke)", "mm")
     axes[1].set_xlabel("time (s)")
-    return fig
+    return fixed_layout(fig)
 
 
 def error_figure(result: SimulationResult, title: str | None = None):
@@ -78,7 +106,7 @@ def error_figure(result: SimulationResult, title: str | None = None):
     _per_actuator(axes[1], result.times("rate_error"), result["rate_error"], 1e3,
                   f"{name}: velocity error", "mm/s", legend=False)
     axes[1].set_xlabel("time (s)")
-    return fig
+    return fixed_layout(fig)
 
 
 def estimate_error_figure(result: SimulationResult):
@@ -93,7 +121,7 @@ def estimate_error_figure(result: SimulationResult):
     _per_actuator(axes[1], t, result["rate_estimate_error"], 1e3,
                   "estimated velocity error x~2", "mm/s", legend=False)
     axes[1].set_xlabel("time (s)")
-    return fig
+    return fixed_layout(fig)
 
 
 def perturbation_figure(result: SimulationResult):
@@ -102,7 +130,7 @@ def perturbation_figure(result: SimulationResult):
     _per_actuator(ax, result.times("perturbation_estimate"), result["perturbation_estimate"], 1.0,
                   f"{label(result)}: compensated perturbation Ψ^", "N")
     ax.set_xlabel("time (s)")
-    return fig
+    return fixed_layout(fig)
 
 
 def perturbation_comparison_figure(results: list[SimulationResult], actuator: int = 0):
@@ -119,7 +147,7 @@ def perturbation_comparison_figure(results: list[SimulationResult], actuator: in
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     axes[-1, 0].set_xlabel("time (s)")
-    return fig
+    return fixed_layout(fig)
 
 
 def control_figure(results: list[SimulationResult], actuator: int = 0):
@@ -132,7 +160,7 @@ def control_figure(results: list[SimulationResult], actuator: int = 0):
         ax.set_ylabel("kN")
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("time (s)")
-    return fig
+    return fixed_layout(fig)
 
 
 def ablation_figure(rows: list[dict]):
@@ -150,5 +178,5 @@ def ablation_figure(rows: list[dict]):
         if np.all(np.isfinite(values)) and np.all(values > 0):
             ax.set_yscale("log")  # the variants span decades
         ax.grid(alpha=0.3, axis="y")
-    fig.tight_layout()
-    return fig
+    # bottom: the rotated three-line variant names at 6 pt; left, wspace: log tick labels (2×10³).
+    return fixed_layout(fig, left=0.95, right=0.15, top=0.3, bottom=0.95, wspace=1.05)
