@@ -22,6 +22,10 @@ from stewart_fapc.loop.results import SimulationResult
 LEG_LABELS = [f"actuator {j + 1}" for j in range(6)]
 POSE_LABELS = ["surge u (mm)", "sway v (mm)", "heave w (mm)", "roll α (deg)", "pitch β (deg)",
                "yaw γ (deg)"]
+# The titles' height in axes coordinates: matplotlib's default (1.0, then axes.titlepad above),
+# given explicitly, so that no draw re-measures the axes' y tick labels to lift a title over
+# an offset text (which no title here reaches: they are centred, the offset text is left).
+TITLE_Y = 1.0
 
 
 # Figures placed by fixed_layout: saved as they are (one draw), not cropped to a tight bbox.
@@ -72,7 +76,7 @@ def label(result: SimulationResult) -> str:
 def _per_actuator(ax, t, values, scale=1.0, title="", ylabel="", legend=True):
     for j in range(values.shape[1]):
         ax.plot(t, scale * values[:, j], lw=0.9, label=LEG_LABELS[j])
-    ax.set_title(title, fontsize=10)
+    ax.set_title(title, fontsize=10, y=TITLE_Y)
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
     if legend:
@@ -88,7 +92,8 @@ def reference_figure(result: SimulationResult):
     for k in range(6):
         scale = 1e3 if k < 3 else 180 / np.pi
         axes[0].plot(t, scale * (pose[:, k] - home[k]), lw=0.9, label=POSE_LABELS[k])
-    axes[0].set_title("reference motion cue (displacement from home)", fontsize=10)
+    axes[0].set_title("reference motion cue (displacement from home)", fontsize=10,
+                      y=TITLE_Y)
     axes[0].legend(fontsize=7, ncol=3)
     axes[0].grid(alpha=0.3)
     _per_actuator(axes[1], result.times("desired_stroke"), result["desired_stroke"], 1e3,
@@ -142,7 +147,7 @@ def perturbation_comparison_figure(results: list[SimulationResult], actuator: in
         ax.plot(t, result["actual_perturbation"][:, actuator], "k", lw=1.0, label="actual Ψ")
         ax.plot(result.times("perturbation_estimate"),
                 result["perturbation_estimate"][:, actuator], "r", lw=0.9, label="estimate Ψ^")
-        ax.set_title(f"{label(result)}: actuator {actuator + 1}", fontsize=10)
+        ax.set_title(f"{label(result)}: actuator {actuator + 1}", fontsize=10, y=TITLE_Y)
         ax.set_ylabel("N")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
@@ -156,7 +161,8 @@ def control_figure(results: list[SimulationResult], actuator: int = 0):
                              squeeze=False)
     for ax, result in zip(axes[:, 0], results):
         ax.plot(result.times("control_force"), 1e-3 * result["control_force"][:, actuator], lw=0.8)
-        ax.set_title(f"{label(result)}: control force u, actuator {actuator + 1}", fontsize=10)
+        ax.set_title(f"{label(result)}: control force u, actuator {actuator + 1}", fontsize=10,
+                     y=TITLE_Y)
         ax.set_ylabel("kN")
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("time (s)")
@@ -173,7 +179,7 @@ def ablation_figure(rows: list[dict]):
         ax.bar(range(len(rows)), np.nan_to_num(values), color="tab:blue")
         ax.set_xticks(range(len(rows)), names, fontsize=6, rotation=90)
         ax.set_title(key + (" (n/a: run shorter than 1 s)" if np.all(np.isnan(values)) else ""),
-                     fontsize=9)
+                     fontsize=9, y=TITLE_Y)
         ax.set_ylabel(unit)
         if np.all(np.isfinite(values)) and np.all(values > 0):
             ax.set_yscale("log")  # the variants span decades
