@@ -15,6 +15,7 @@ to a result: "≈" means within a factor of 2 of the paper's figure.
 from __future__ import annotations
 
 import copy
+import functools
 import json
 from pathlib import Path
 
@@ -140,11 +141,14 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
     atomic_write_text(out / "claims_summary.md", claims_summary_markdown(all_claims))
     atomic_write_text(out / "claims.json", json.dumps(json_safe(report), indent=2) + "\n")
     ablation.write_table(rows, out, extra_keys=("scenario",), spread_keys=SPREAD_KEYS)
-    if figures:
-        _figures(grouped, out)
+    animate = None
     if animation is not None:
         proposed = grouped[(runs[0][0], runs[0][1])][("observer-smc", "fapc+rpc")]
-        animation = _animation(proposed, animation)
+        animate = functools.partial(_animation, proposed, animation)
+    if figures:
+        animation = _figures(grouped, out, jobs, alongside=animate)
+    elif animate is not None:
+        animation = animate()
     return {"claims": all_claims, "rows": rows, "animation": animation}
 
 
@@ -198,35 +202,67 @@ def _animation(result, path) -> Path:
     return save_html(meshcat, path)
 
 
-def _figures(grouped: dict, out: Path) -> None:
-    """The paper's Figs. 11-28 analogues, from the default preset."""
+def _figures(grouped: dict, out: Path, jobs: int = 1, alongside=None):
+    """Write the paper's Figs. 11-28 analogues (from the default preset) and an ablation
+    figure per scenario and preset; returns ``alongside()`` (None without).
+
+    ``jobs`` > 1: a worker process (joblib, the pool of the runs, idle by now) renders the
+    ablation figures (made from the metrics alone: nothing big to send) while this process
+    runs ``alongside`` (a callable, e.g. the animation) and renders the time-series figures.
+    The files are the same either way."""
+    series, bars = _figure_specs(grouped)
+    if jobs <= 1:
+        _render(series + bars, out)
+        return alongside() if alongside is not None else None
+    from joblib import Parallel, delayed
+
+    pending = Parallel(n_jobs=jobs, return_as="generator")([delayed(_render)(bars, out)])
+    value = alongside() if alongside is not None else None
+    _render(series, out)
+    for _ in pending:  # the worker's figures are written (or its error is raised here)
+        pass
+    return value
+
+
+def _figure_specs(grouped: dict) -> tuple[list, list]:
+    """(file name, :mod:`stewart_fapc.views.plots` function name, arguments) of each figure:
+    the time-series figures of the runs and the ablation figures (metrics only)."""
     sim = grouped.get(("simulation", "default")) or next(iter(grouped.values()))
     exp = grouped.get(("experiment-like", "default"))
     full, fapc = sim[("observer-smc", "fapc+rpc")], sim[("observer-smc", "fapc")]
-    save = plots.save_figure
-    save(plots.reference_figure(full), out / "fig11_12_reference.png")
-    save(plots.error_figure(sim[("conventional-smc", "none")]), out / "fig13_14_conventional_smc.png")
-    save(plots.error_figure(full), out / "fig15_16_fapc_rpc_errors.png")
-    save(plots.estimate_error_figure(full), out / "fig17_18_fapc_rpc_estimate_errors.png")
-    save(plots.error_figure(fapc), out / "fig19_fapc_only_errors.png")
-    save(plots.perturbation_figure(fapc), out / "fig20_fapc_only_perturbation.png")
-    save(plots.perturbation_comparison_figure([full, sim[("observer-smc", "tdc")]]),
-         out / "fig21_perturbation_vs_estimate.png")
+    series = [("fig11_12_reference", "reference_figure", (full,)),
+              ("fig13_14_conventional_smc", "error_figure", (sim[("conventional-smc", "none")],)),
+              ("fig15_16_fapc_rpc_errors", "error_figure", (full,)),
+              ("fig17_18_fapc_rpc_estimate_errors", "estimate_error_figure", (full,)),
+              ("fig19_fapc_only_errors", "error_figure", (fapc,)),
+              ("fig20_fapc_only_perturbation", "perturbation_figure", (fapc,)),
+              ("fig21_perturbation_vs_estimate", "perturbation_comparison_figure",
+               ([full, sim[("observer-smc", "tdc")]],))]
     if exp is not None:
         exp_full = exp[("observer-smc", "fapc+rpc")]
-        save(plots.error_figure(exp_full, "experiment-like, FAPC+RPC"),
-             out / "fig22_23_experiment_errors.png")
-        save(plots.estimate_error_figure(exp_full), out / "fig24_experiment_estimate_errors.png")
-        save(plots.perturbation_figure(exp_full), out / "fig25_experiment_perturbation.png")
-        save(plots.error_figure(exp[("observer-smc", "none")], "experiment-like, observer SMC"),
-             out / "fig26_27_experiment_observer_smc.png")
-        save(plots.control_figure([exp[("observer-smc", "none")], exp_full]),
-             out / "fig28_control_input.png")
+        series += [("fig22_23_experiment_errors", "error_figure",
+                    (exp_full, "experiment-like, FAPC+RPC")),
+                   ("fig24_experiment_estimate_errors", "estimate_error_figure", (exp_full,)),
+                   ("fig25_experiment_perturbation", "perturbation_figure", (exp_full,)),
+                   ("fig26_27_experiment_observer_smc", "error_figure",
+                    (exp[("observer-smc", "none")], "experiment-like, observer SMC")),
+                   ("fig28_control_input", "control_figure",
+                    ([exp[("observer-smc", "none")], exp_full],))]
     else:
-        save(plots.control_figure([sim[("observer-smc", "none")], full]), out / "fig28_control_input.png")
+        series.append(("fig28_control_input", "control_figure",
+                       ([sim[("observer-smc", "none")], full],)))
+    bars = []
     for (scenario_name, preset), results in grouped.items():
         rows = [dict(r.metrics, controller=k[0], compensator=k[1]) for k, r in results.items()]
-        save(plots.ablation_figure(rows), out / f"ablation_{scenario_name}_{preset}.png")
+        bars.append((f"ablation_{scenario_name}_{preset}", "ablation_figure", (rows,)))
+    return series, bars
+
+
+def _render(specs: list, out: Path) -> list[Path]:
+    """Draw and write each (name, plots function name, arguments) of ``specs`` as
+    ``out / name.png`` (:func:`stewart_fapc.views.plots.save_figure`)."""
+    return [plots.save_figure(getattr(plots, function)(*arguments), Path(out) / f"{name}.png")
+            for name, function, arguments in specs]
 
 
 __all__ = ["reproduce", "SCENARIOS", "PRESETS"]
