@@ -36,9 +36,11 @@ def save_figure(figure, path) -> Path:
     """Write ``figure`` as a PNG (110 dpi) atomically to ``path``, close it, and return the path.
 
     A figure laid out by :func:`fixed_layout` is drawn once, as it is; any other is cropped
-    to its tight bounding box (``bbox_inches="tight"``: matplotlib draws it twice)."""
+    to its tight bounding box (``bbox_inches="tight"``: matplotlib draws it twice). zlib level
+    1: the same pixels (PNG is lossless), encoded in about half the time of the default 6,
+    in files about 7 % larger."""
     buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=110,
+    figure.savefig(buffer, format="png", dpi=110, pil_kwargs={"compress_level": 1},
                    bbox_inches=None if figure in _FIXED else "tight")
     plt.close(figure)
     return atomic_write_bytes(Path(path), buffer.getvalue())
