@@ -9,6 +9,8 @@ On the same results, in one run, alternating (best of ``--repeats`` each):
 * **after**: this tree's ``reproduction._figures(grouped, out, jobs, alongside=animation)``
   (fixed layouts; with ``--jobs`` > 1 the ablation figures in a worker process while this
   process records the animation and draws the time-series figures);
+* **after, serial** (with ``--jobs`` > 1): the same with ``jobs=1``, all in this process
+  (what the worker costs in CPU and saves in wall time);
 
 and the ratios after / before. CPU: user + system of this process and of its worker
 processes (psutil). The worker pool is started (and the modules a run's worker has
@@ -89,6 +91,16 @@ def _warm():
     return os.getpid()
 
 
+def fresh_pool(jobs: int) -> list:
+    """A new worker pool, as the runs leave it (their modules imported, not matplotlib):
+    the pids of its workers."""
+    from joblib import Parallel, delayed
+    from joblib.externals.loky import get_reusable_executor
+
+    get_reusable_executor(max_workers=jobs, kill_workers=True).shutdown(wait=True)
+    return sorted(set(Parallel(n_jobs=jobs)(delayed(_warm)() for _ in range(4 * jobs))))
+
+
 def cpu_seconds() -> float:
     """User + system CPU time of this process and its live descendants, s."""
     total = 0.0
@@ -125,10 +137,6 @@ def main():
     first = next(iter(grouped))
     proposed = grouped[first][("observer-smc", "fapc+rpc")]
     old_figures = before_figures(args.before)
-    if args.jobs > 1:  # the pool the runs leave behind
-        from joblib import Parallel, delayed
-
-        Parallel(n_jobs=args.jobs)(delayed(_warm)() for _ in range(args.jobs))
     folder = Path(args.keep) if args.keep else Path(tempfile.mkdtemp())
     load = [os.getloadavg()[0]]
     best = {}
@@ -140,22 +148,28 @@ def main():
         if not args.no_animation:
             reproduction._animation(proposed, out / "animation.html")
 
-    def after():
-        out = folder / "after"
+    def after(jobs, name):
+        out = folder / name
         out.mkdir(parents=True, exist_ok=True)
         animate = (None if args.no_animation else
                    functools.partial(reproduction._animation, proposed, out / "animation.html"))
-        reproduction._figures(grouped, out, args.jobs, alongside=animate)
+        reproduction._figures(grouped, out, jobs, alongside=animate)
 
+    sides = [("before", before), ("after", functools.partial(after, args.jobs, "after"))]
+    if args.jobs > 1:  # the same code in this process alone: what the worker costs and saves
+        sides.append(("after, serial", functools.partial(after, 1, "after_serial")))
     for repeat in range(args.repeats):
-        for name, stage in (("before", before), ("after", after)):
+        for name, stage in sides:
+            if name == "after" and args.jobs > 1:
+                fresh_pool(args.jobs)  # (not timed)
             figures = timed(stage)
-            print(f"repeat {repeat + 1} {name:6s}: {figures['wall_s']:6.2f} s wall, "
+            print(f"repeat {repeat + 1} {name:13s}: {figures['wall_s']:6.2f} s wall, "
                   f"{figures['cpu_s']:6.2f} s CPU", flush=True)
             if name not in best or figures["wall_s"] < best[name]["wall_s"]:
                 best[name] = figures
         load.append(os.getloadavg()[0])
     ratios = {key: best["after"][key] / best["before"][key] for key in ("wall_s", "cpu_s")}
+    serial = best.get("after, serial")
     files = sorted(p.name for p in (folder / "after").glob("*.png"))
     print(f"best of {args.repeats}: before {best['before']['wall_s']:.2f} s wall / "
           f"{best['before']['cpu_s']:.2f} s CPU, after {best['after']['wall_s']:.2f} s wall / "
@@ -163,11 +177,16 @@ def main():
           f"CPU {ratios['cpu_s']:.2f} ({len(files)} figures, animation "
           f"{'no' if args.no_animation else 'yes'}, jobs {args.jobs}, 1-min load "
           f"{min(load):.1f}-{max(load):.1f})")
+    if serial is not None:
+        print(f"after, serial (jobs 1): {serial['wall_s']:.2f} s wall / {serial['cpu_s']:.2f} s "
+              f"CPU; the worker: wall x {best['after']['wall_s'] / serial['wall_s']:.2f}, "
+              f"CPU x {best['after']['cpu_s'] / serial['cpu_s']:.2f}")
     if args.json:
         atomic_write_text(Path(args.json), json.dumps({
             "before_revision": args.before, "jobs": args.jobs, "repeats": args.repeats,
             "animation": not args.no_animation, "figures": files, "before": best["before"],
-            "after": best["after"], "after_over_before": ratios, "load_average_1min": load,
+            "after": best["after"], "after_over_before": ratios, "after_serial": serial,
+            "load_average_1min": load,
             "cpu_count": os.cpu_count()}, indent=2) + "\n")
 
 

@@ -46,7 +46,7 @@ def save_figure(figure, path) -> Path:
     return atomic_write_bytes(Path(path), buffer.getvalue())
 
 
-def fixed_layout(figure, left=0.85, right=0.2, top=0.35, bottom=0.55, hspace=0.55, wspace=0.0):
+def fixed_layout(figure, left=0.95, right=0.2, top=0.35, bottom=0.55, hspace=0.55, wspace=0.0):
     """Place ``figure``'s grid of axes at fixed margins and gaps (inches), and save it without
     a tight bbox (:func:`save_figure`): no layout pass at draw time (``tight_layout`` and
     ``bbox_inches="tight"`` each measure every text of the figure once more).
