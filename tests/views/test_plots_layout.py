@@ -119,3 +119,14 @@ def test_the_worker_writes_the_same_files_as_this_process(grouped, tmp_path):
     assert names == sorted(p.name for p in parallel.iterdir())
     for name in names:
         assert (serial / name).read_bytes() == (parallel / name).read_bytes(), name
+
+
+def test_the_ablation_figure_of_runs_shorter_than_1_s_fits():
+    # The settled figures are NaN or None: their titles get the long "n/a" note.
+    rows = [dict(controller=c, compensator=k, preset="default", max_peak_error_mm=3.0,
+                 mean_settled_rms_error_mm=None, mean_chattering_N=float("nan"))
+            for c, k in ablation.VARIANTS]
+    figure = plots.ablation_figure(rows)
+    assert figure.axes[1].get_title().endswith("(n/a: run shorter than 1 s)")
+    check_layout(figure)
+    plots.plt.close(figure)
