@@ -65,7 +65,8 @@ def check_layout(figure):
     texts = {}
     for ax in figure.axes:
         found = [ax.title, ax.xaxis.label, ax.yaxis.label]
-        found += drawn_ticklabels(ax.xaxis, ax.get_xlim()) + drawn_ticklabels(ax.yaxis, ax.get_ylim())
+        found += drawn_ticklabels(ax.xaxis, ax.get_xlim())
+        found += drawn_ticklabels(ax.yaxis, ax.get_ylim())
         texts[ax] = [(t.get_text(), t.get_window_extent(renderer)) for t in found
                      if t.get_visible() and t.get_text()]
         assert drawn_ticklabels(ax.yaxis, ax.get_ylim()), ax.get_title()
