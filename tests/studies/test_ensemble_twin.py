@@ -44,7 +44,7 @@ def test_members_through_run_tasks_are_the_same_with_and_without_the_twin(monkey
     on_twin = ensemble.run_tasks(tasks, progress=False)
     assert len(calls) == len(tasks)  # every member ran on the twin
     calls.clear()
-    on_diagram = ensemble.run_tasks(tasks, progress=False, twin=False)
+    on_diagram = ensemble.run_tasks(tasks, progress=False, twin="none")
     assert not calls
     for (row, figures, result), (row_d, figures_d, result_d) in zip(on_twin, on_diagram):
         assert result is None and result_d is None

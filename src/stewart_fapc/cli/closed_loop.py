@@ -147,8 +147,12 @@ def ablate_command(scenario_path, presets, duration, jobs, out_dir, engine):
               help="ensemble of a chaotic run that decides a claim: the nominal run and runs "
                    "with initial strokes offset by 1e-9 m (every run gets one such probe; 1: "
                    "single runs, no verdict about chaos) [default: 5]")
+@click.option("--loop", type=click.Choice(["twin", "diagram"]), default="twin", show_default=True,
+              help="how the MuJoCo runs are advanced: the diagram-free twin (stewart_fapc.loop.twin, "
+                   "the same files bit for bit, about half the CPU time) or every run through "
+                   "Drake's Simulator; the Drake cross-check always runs the diagram")
 def reproduce_command(out_dir, duration, jobs, scenarios, presets, animation, engine,
-                      no_cross_check, members):
+                      no_cross_check, members, loop):
     """Paper figure analogues (Figs 11-28) and claims.md, every preset and scenario."""
     from stewart_fapc.config import loader, schema
     from stewart_fapc.studies import ensemble, reproduction
@@ -163,12 +167,13 @@ def reproduce_command(out_dir, duration, jobs, scenarios, presets, animation, en
                    f" preset(s), " + (f"{duration:g} s runs (from --duration)" if duration is not None
                                       else f"{', '.join(f'{d:g}' for d in durations)} s runs (the "
                                            "scenarios' durations)")
-                   + f", engine {engine or reproduction.ENGINE}, ensembles of {members}")
+                   + f", engine {engine or reproduction.ENGINE}, ensembles of {members}, "
+                   + ("MuJoCo runs on the twin loop" if loop == "twin" else "every run on the diagram"))
         summary = reproduction.reproduce(
             out_dir, duration=duration, jobs=jobs or os.cpu_count() or 1,
             scenarios=scenarios, presets=presets or reproduction.PRESETS,
             engine=engine or reproduction.ENGINE, cross_check=not no_cross_check, members=members,
-            animation=os.path.join(out_dir, "animation.html") if animation else None)
+            animation=os.path.join(out_dir, "animation.html") if animation else None, loop=loop)
     except schema.ConfigError as error:
         fail(error)
     if animation and summary.get("animation") is None:  # (drawn by reproduce from its own run)

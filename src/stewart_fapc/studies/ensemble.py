@@ -148,14 +148,20 @@ def column_claims(figures: dict) -> list:
     return combine(members)
 
 
+TWIN_USES = ("members", "all", "none")  # run_tasks' ``twin``
+
+
 def run_tasks(tasks: list, jobs: int = 1, progress: bool = True, desc: str = "runs",
-              twin: bool = True) -> list:
+              twin: str = "members") -> list:
     """Simulate each (scenario, keep_result); returns (ablation row, run_figures, result or
     None) per task, in order (worker processes with ``jobs`` > 1, as ablation.run_variants).
-    ``twin``: a task whose result is not kept (an ensemble member) runs on the diagram-free
-    twin where it supports the scenario (:mod:`stewart_fapc.loop.twin`: the same figures and
-    row, bit for bit, at about half the CPU time); kept results (the nominal runs, whose
-    signals feed the figures) always run on the diagram."""
+    ``twin``: which tasks run on the diagram-free twin where it supports the scenario
+    (:mod:`stewart_fapc.loop.twin`: the same result, signals, figures and row, bit for bit,
+    at about half the CPU time): "members" (the tasks whose result is not kept: ensemble
+    members), "all" (kept results too: the reproduction's nominal runs) or "none" (every
+    task on Drake's Simulator)."""
+    if twin not in TWIN_USES:
+        raise ValueError(f"twin: unknown value {twin!r}; choose one of {list(TWIN_USES)}")
     from tqdm import tqdm
 
     bar = tqdm(total=len(tasks), desc=desc, disable=not progress, unit="run")
@@ -181,7 +187,7 @@ def run_tasks(tasks: list, jobs: int = 1, progress: bool = True, desc: str = "ru
 _REUSE = None  # a worker process's reuse_validation block, entered by its first task
 
 
-def _task(scenario, keep_result: bool, twin: bool = True):
+def _task(scenario, keep_result: bool, twin: str = "members"):
     """One run; a worker process checks each reference once (every variant and member of a
     scenario shares it: loop.trajectories.reuse_validation), for as long as it lives."""
     global _REUSE
@@ -195,11 +201,12 @@ def _task(scenario, keep_result: bool, twin: bool = True):
         _REUSE.__enter__()
     from stewart_fapc.loop import twin as twin_loop
 
-    run = twin_loop.simulate_twin if twin and not keep_result and twin_loop.supports(scenario) \
-        else None
+    on_twin = twin == "all" or (twin == "members" and not keep_result)
+    run = twin_loop.simulate_twin if on_twin and twin_loop.supports(scenario) else None
     row, result = ablation._run(scenario, True, run)
     return row, claims_module.run_figures(result), (result if keep_result else None)
 
 
-__all__ = ["MEMBERS", "PATTERNS", "SENSITIVE", "STROKE_OFFSET", "column_claims", "combine",
+__all__ = ["MEMBERS", "PATTERNS", "SENSITIVE", "STROKE_OFFSET", "TWIN_USES", "column_claims",
+           "combine",
            "member_offset", "member_scenario", "run_tasks", "sensitive", "spread", "verdict"]

@@ -36,13 +36,19 @@ PRESETS = ("default", "paper", "tuned")  # tuned: stewart-fapc tune (README "Gai
 # plant (the reference model) runs the proposed scheme beside it (CROSS_CHECK).
 ENGINE = "mujoco"
 CROSS_CHECK = ("observer-smc", "fapc+rpc")
+# How the MuJoCo runs are advanced: "twin", the diagram-free loop of loop.twin (the same
+# results, signals and files, bit for bit, tested: tests/studies/test_reproduction_loop.py;
+# about half the CPU time) for every run it supports, or "diagram", every run through Drake's
+# Simulator. The Drake cross-check always runs the diagram.
+LOOPS = {"twin": "all", "diagram": "none"}  # -> ensemble.run_tasks' twin
+LOOP = "twin"
 
 
 def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=SCENARIOS,
               presets=PRESETS, progress: bool = True, engine: str | None = ENGINE,
               cross_check: bool = True, members: int = ensemble.MEMBERS,
               initial_stroke_offset=None, figures: bool = True,
-              settle: float | None = None, animation=None) -> dict:
+              settle: float | None = None, animation=None, loop: str = LOOP) -> dict:
     """Run everything, write figures, ``ablation.json/csv``, ``claims.md``,
     ``claims.json`` and ``claims_summary.md`` (the README's table) into ``out_dir``.
 
@@ -63,7 +69,10 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
     (:func:`stewart_fapc.views.animation.replay`: no second simulation); returned as
     ``"animation"`` (None without).
     ``initial_stroke_offset``: (6, m) added to every run's initial strokes (a test of
-    the report's sensitivity). ``figures``: write the PNG figures."""
+    the report's sensitivity). ``figures``: write the PNG figures. ``loop``: "twin" (default)
+    or "diagram" (:data:`LOOPS`: how the MuJoCo runs are advanced; the same files either way)."""
+    if loop not in LOOPS:
+        raise ValueError(f"loop: unknown value {loop!r}; choose one of {list(LOOPS)}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     runs = []
@@ -92,7 +101,7 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
     tasks = [(check, True)] if check is not None else []
     tasks += [(r[2], True) for r in runs]
     tasks += [(ensemble.member_scenario(runs[i][2], 1), False) for i in probed]
-    outputs = ensemble.run_tasks(tasks, jobs=jobs, progress=progress)
+    outputs = ensemble.run_tasks(tasks, jobs=jobs, progress=progress, twin=LOOPS[loop])
     check_result = outputs.pop(0)[2] if check is not None else None
     nominal, probes = outputs[:len(runs)], outputs[len(runs):]
     member_figures = [[o[1]] for o in nominal]
@@ -109,7 +118,8 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
         grouped.setdefault((scenario_name, preset), {})[
             (scenario.controller, scenario.compensator)] = output[2]
     more = ensemble.run_tasks([(ensemble.member_scenario(runs[i][2], m), False) for i, m in extra],
-                              jobs=jobs, progress=progress, desc="ensemble")
+                              jobs=jobs, progress=progress, desc="ensemble",
+                              twin=LOOPS[loop])
     for (i, _), output in zip(extra, more):
         member_figures[i].append(output[1])
     rows = [o[0] for o in nominal]
