@@ -13,8 +13,10 @@ p99 of:
   ``OsqpSolver`` runs ``osqp_setup`` (scaling and the KKT factorisation) and
   ``osqp_cleanup`` on every ``Solve``: ``osqp_setup_ms`` is that part;
 - ``step``: the whole :meth:`CueingMpc.solve` (the linear term and bounds of the step
-  included), wall time.
-The load average before and after is recorded (the machine's load is not controlled).
+  included), wall time; ``step_cpu``: its thread CPU time;
+- ``iterations``: OSQP's ADMM iterations summed over the step's programs (deterministic: the
+  same on a loaded and a quiet machine, so what explains a p99 measured under load).
+The load average before and after each row is recorded (the machine's load is not controlled).
 
     PYTHONPATH=src .venv/bin/python benchmarks/mpc_solve_time.py [--drives braking ...]
         [--json docs/benchmarks/mpc_solve_time.json]
@@ -47,7 +49,7 @@ class Recording:
         result = self.inner.Solve(prog, guess, options)
         wall, cpu = time.perf_counter() - wall, time.thread_time() - cpu
         d = result.get_solver_details()
-        self.calls.append((wall, cpu, d.setup_time, d.setup_time + d.solve_time + d.polish_time))
+        self.calls.append((wall, cpu, d.setup_time, d.setup_time + d.solve_time + d.polish_time, d.iter))
         return result
 
 
@@ -62,6 +64,7 @@ MODES = ("no preview (tuned)", "preview", "preview (tuned)")
 
 def measure(drive: str, mode: str, box_scale: float = 1.0) -> dict:
     """One drive, one mode (:data:`MODES`): the per-step figures (module docstring)."""
+    load_before = os.getloadavg()[0]
     vehicle = drives.drive(drive)
     reference = schema.WashoutReference(vehicle=drives.drive_source(drive), cueing="mpc")
     # The comparison's rows "MPC (no preview)", "MPC (preview)" and "MPC (preview, tuned)".
@@ -73,28 +76,34 @@ def measure(drive: str, mode: str, box_scale: float = 1.0) -> dict:
     per_step, solve = [], dut.solve
 
     def timed(state, ref):
-        first, start = len(dut.solver.calls), time.perf_counter()
+        first, start, cpu = len(dut.solver.calls), time.perf_counter(), time.thread_time()
         out = solve(state, ref)
-        step = time.perf_counter() - start
-        per_step.append(np.concatenate([np.sum(dut.solver.calls[first:], axis=0), [step]]))
+        step, cpu = time.perf_counter() - start, time.thread_time() - cpu
+        per_step.append(np.concatenate([np.sum(dut.solver.calls[first:], axis=0), [step, cpu]]))
         return out
 
     dut.solve = timed
     start = time.perf_counter()
     response = mpc.run_mpc(reference, vehicle, vehicle.end_time, dut)
     wall = time.perf_counter() - start
-    ms = 1e3 * np.array(per_step)
+    per_step = np.array(per_step)
+    ms = 1e3 * per_step
     row = {"drive": drive, "mode": mode, "preview": preview, "box_scale": box_scale, "steps": response.steps,
            "failures": response.failures,
-           "qp_groups": [list(g) for g in dut.groups], "run_wall_s": wall}
-    for k, name in enumerate(("solve", "cpu", "osqp_setup", "osqp", "step")):
+           "qp_groups": [list(g) for g in dut.groups], "run_wall_s": wall,
+           "load_1min_before": load_before, "load_1min_after": os.getloadavg()[0]}
+    for k, name in ((0, "solve"), (1, "cpu"), (2, "osqp_setup"), (3, "osqp"), (5, "step"), (6, "step_cpu")):
         row.update(_stats(name, ms[:, k]))
+    iterations = per_step[:, 4]
+    row.update(iterations_median=float(np.median(iterations)), iterations_p99=float(np.percentile(iterations, 99)),
+               iterations_max=int(np.max(iterations)))
     return row
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--drives", nargs="+", default=list(drives.DRIVES), choices=drives.DRIVES)
+    parser.add_argument("--modes", nargs="+", default=list(MODES), choices=MODES)
     parser.add_argument("--json", default="docs/benchmarks/mpc_solve_time.json")
     parser.add_argument("--box-fit-json", default="docs/benchmarks/predictive_cueing.json",
                         help="a predictive_cueing.py JSON whose preview_box_fit gives the tuned preview's "
@@ -107,14 +116,16 @@ def main(argv=None):
     load_before = os.getloadavg()
     out = []
     for drive in args.drives:
-        for mode in MODES:
+        for mode in args.modes:
             row = measure(drive, mode, float(fit.get(drive, {}).get("box_scale", 1.0)))
             out.append(row)
             print(f"{drive:18s} {mode:18s} steps {row['steps']:5d} failures {row['failures']} "
                   f"solve median {row['solve_median_ms']:.2f} p99 {row['solve_p99_ms']:.2f} ms; "
                   f"cpu median {row['cpu_median_ms']:.2f} p99 {row['cpu_p99_ms']:.2f} ms; "
                   f"osqp setup median {row['osqp_setup_median_ms']:.2f} ms, osqp total median "
-                  f"{row['osqp_median_ms']:.2f} ms; step p99 {row['step_p99_ms']:.2f} ms", flush=True)
+                  f"{row['osqp_median_ms']:.2f} ms; step p99 {row['step_p99_ms']:.2f} ms (cpu "
+                  f"{row['step_cpu_p99_ms']:.2f}); iterations median {row['iterations_median']:.0f} p99 "
+                  f"{row['iterations_p99']:.0f}; load {row['load_1min_before']:.2f}", flush=True)
     payload = {"load_average_before": list(load_before), "load_average_after": list(os.getloadavg()),
                "cores": os.cpu_count(), "osqp_options": mpc.OSQP_OPTIONS, "rows": out}
     print(f"load average (1, 5, 15 min) before {np.round(load_before, 2).tolist()}, after "
