@@ -25,7 +25,13 @@ costs' coefficients and the constraints' bounds and solves each program with
 ``OsqpSolver``, warm started (primal) from the previous plan shifted by one step.
 Drake's ``OsqpSolver`` runs ``osqp_setup`` (scaling, KKT factorisation) again on every
 ``Solve``, so the smaller programs also make that setup cheaper
-(``benchmarks/mpc_solve_time.py`` measures both). The constraints are hard (the QP is
+(``benchmarks/mpc_solve_time.py`` measures both). Each program is posed in the whitened
+variables w = U' z of its Hessian H_g = U U' (:func:`whitening`; the same QP: z = U'^-1 w,
+cost w'w / 2 + (U^-1 g)' w, the same constraint rows and bounds). OSQP's ADMM converges in
+fewer iterations on a QP whose Hessian is the identity than on the condensed Hessian (dense,
+its conditioning set by the weights; the Ruiz scaling OSQP applies is diagonal and cannot undo
+it), and at the same eps its solutions lie closer to the optimum (docs/predictive_cueing.md,
+"Solve time"). The constraints are hard (the QP is
 feasible from any state inside the box with rates inside the limit: all-zero inputs hold a
 state at rest). With ``MpcParams.stroke_constraint`` "jacobian" the box rows are replaced by
 the six strokes through the leg Jacobian at the present pose, re-linearised every step, which
@@ -44,6 +50,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg
 from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 
 from stewart_fapc.config import schema
@@ -112,11 +119,14 @@ class CueingMpc:
 
     ``params`` (schema.MpcParams), ``vestibular`` (schema.VestibularParams), ``head_position``
     (3, m, in {P}), ``gravity`` (m/s^2), ``geometry`` (schema.Geometry: needed by
-    ``params.stroke_constraint`` "jacobian", :mod:`stewart_fapc.cueing.mpc_strokes`).
+    ``params.stroke_constraint`` "jacobian", :mod:`stewart_fapc.cueing.mpc_strokes`),
+    ``whiten`` (the box programs in whitened variables, :class:`_SubProblem`; False: in z, as
+    before the change, kept to compare).
     """
 
     def __init__(self, params: schema.MpcParams, vestibular: schema.VestibularParams,
-                 head_position, gravity: float, geometry: schema.Geometry | None = None):
+                 head_position, gravity: float, geometry: schema.Geometry | None = None,
+                 whiten: bool = True):
         if params.stroke_constraint not in STROKE_CONSTRAINTS:
             raise ValueError(f"reference.mpc.stroke_constraint: unknown value {params.stroke_constraint!r}; "
                              f"choose one of {list(STROKE_CONSTRAINTS)}")
@@ -171,7 +181,7 @@ class CueingMpc:
                                                             params, geometry)
             self.groups = [tuple(range(m))]
         self._parts = ([] if self.coupled else
-                       [_SubProblem(self.H, self._A, axes, m) for axes in self.groups])
+                       [_SubProblem(self.H, self._A, axes, m, whiten) for axes in self.groups])
         self._guess = np.zeros(E.shape[1])
 
     def vehicle_reference(self, vehicle_state, vehicle_inputs) -> np.ndarray:
@@ -195,13 +205,13 @@ class CueingMpc:
                 self._guess = np.zeros_like(self._guess)
                 return MpcStep(fallback_input(state, self.params), False, elapsed, cpu)
         for part in self._parts:
-            part.linear.evaluator().UpdateCoefficients(g[part.columns])
-            part.constraint.evaluator().set_bounds(lower[part.rows], upper[part.rows])
+            part.update(g, lower, upper)
+            guess = part.guess(self._guess)
             start, cpu_start = time.perf_counter(), time.process_time()
-            result = self.solver.Solve(part.prog, self._guess[part.columns], self.options)
+            result = self.solver.Solve(part.prog, guess, self.options)
             elapsed += time.perf_counter() - start
             cpu += time.process_time() - cpu_start
-            z_part = result.GetSolution(part.z) if result.is_success() else None
+            z_part = part.solution(result) if result.is_success() else None
             if z_part is None or not np.all(np.isfinite(z_part)):
                 self._guess = np.zeros_like(self._guess)
                 return MpcStep(fallback_input(state, self.params), False, elapsed, cpu)
@@ -247,20 +257,64 @@ def coupled_groups(H, A, inputs: int) -> list[tuple[int, ...]]:
 class _SubProblem:
     """One independent QP of :func:`coupled_groups`: a Drake ``MathematicalProgram`` with the
     fixed Hessian (a ``QuadraticCost`` built once), a ``LinearCost`` whose coefficients are
-    updated at every step and the constraint rows of its variables (bounds updated)."""
+    updated at every step and the constraint rows of its variables (bounds updated).
 
-    def __init__(self, H, A, axes, inputs: int):
+    ``whiten``: the program is posed in the whitened variables w = U' z of the group's Hessian
+    H_g = U U' (:func:`whitening`): cost w'w / 2 + (T' g)' w, constraints A_g T w, z = T w,
+    T = U'^-1. The same QP (a bijective change of variables: same optimum, same constraint
+    rows and bounds, so OSQP's primal residual is in the same units); its Hessian is the
+    identity, so OSQP's ADMM needs fewer iterations (module docstring). A group whose Hessian is
+    not positive definite keeps z (``to_z`` None)."""
+
+    def __init__(self, H, A, axes, inputs: int, whiten: bool = True):
         self.columns = np.flatnonzero(np.isin(np.arange(H.shape[0]) % inputs, axes))
         touched = np.abs(A[:, self.columns]).sum(axis=1) > 0
         self.rows = np.flatnonzero(touched)
-        self.prog = MathematicalProgram()
-        self.z = self.prog.NewContinuousVariables(len(self.columns), "z")
         Hg = H[np.ix_(self.columns, self.columns)]
+        Ag = A[np.ix_(self.rows, self.columns)]
+        self.to_z = self.to_w = None
+        if whiten:
+            self.to_z, self.to_w = whitening(Hg)
+            if self.to_z is not None:
+                Hg, Ag = np.eye(len(self.columns)), Ag @ self.to_z
+        self.prog = MathematicalProgram()
+        self.z = self.prog.NewContinuousVariables(len(self.columns), "w" if self.to_z is not None else "z")
         self.prog.AddQuadraticCost(Hg, np.zeros(len(self.columns)), self.z, is_convex=True)
         self.linear = self.prog.AddLinearCost(np.zeros(len(self.columns)), 0.0, self.z)
         limit = np.full(len(self.rows), np.inf)
-        self.constraint = self.prog.AddLinearConstraint(A[np.ix_(self.rows, self.columns)], -limit,
-                                                        limit, self.z)
+        self.constraint = self.prog.AddLinearConstraint(Ag, -limit, limit, self.z)
+
+    def update(self, g, lower, upper) -> None:
+        """Set the step's linear term (``g`` of all the QP's variables) and bounds (all rows)."""
+        g = g[self.columns]
+        self.linear.evaluator().UpdateCoefficients(g if self.to_z is None else self.to_z.T @ g)
+        self.constraint.evaluator().set_bounds(lower[self.rows], upper[self.rows])
+
+    def guess(self, z) -> np.ndarray:
+        """The program's initial guess from a guess ``z`` of all the QP's variables."""
+        z = z[self.columns]
+        return z if self.to_w is None else self.to_w @ z
+
+    def solution(self, result) -> np.ndarray:
+        """This group's z from a ``MathematicalProgramResult`` of :attr:`prog` (whose only
+        decision variables are :attr:`z`, so ``GetSolution()`` is in their order)."""
+        x = result.GetSolution()
+        return x if self.to_z is None else self.to_z @ x
+
+
+def whitening(H) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """(T, U') with H = U U', U upper triangular (the Cholesky factor of H in reversed variable
+    order), T = U'^-1 lower triangular: T' H T = I. (None, None) if H is not positive definite.
+    Lower triangular T keeps the condensed constraints' causal sparsity (a constraint at step k
+    involves the inputs up to k): A T is zero where A is, to the right of each row's last input."""
+    J = np.arange(len(H))[::-1]
+    try:
+        L = np.linalg.cholesky(H[np.ix_(J, J)])
+    except np.linalg.LinAlgError:
+        return None, None
+    Ut = L[np.ix_(J, J)].T  # U' (lower triangular)
+    T = scipy.linalg.solve_triangular(Ut, np.eye(len(H)), lower=True)
+    return T, Ut
 
 
 @dataclass
