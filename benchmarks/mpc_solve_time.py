@@ -19,7 +19,7 @@ p99 of:
 The load average before and after each row is recorded (the machine's load is not controlled).
 
     PYTHONPATH=src .venv/bin/python benchmarks/mpc_solve_time.py [--drives braking ...]
-        [--json docs/benchmarks/mpc_solve_time.json]
+        [--modes ...] [--no-whiten] [--json docs/benchmarks/mpc_solve_time.json]
 """
 
 import argparse
@@ -62,8 +62,9 @@ def _stats(name, values_ms) -> dict:
 MODES = ("no preview (tuned)", "preview", "preview (tuned)")
 
 
-def measure(drive: str, mode: str, box_scale: float = 1.0) -> dict:
-    """One drive, one mode (:data:`MODES`): the per-step figures (module docstring)."""
+def measure(drive: str, mode: str, box_scale: float = 1.0, whiten: bool = True) -> dict:
+    """One drive, one mode (:data:`MODES`): the per-step figures (module docstring);
+    ``whiten`` False: the programs in the unwhitened variables (to compare)."""
     load_before = os.getloadavg()[0]
     vehicle = drives.drive(drive)
     reference = schema.WashoutReference(vehicle=drives.drive_source(drive), cueing="mpc")
@@ -71,7 +72,8 @@ def measure(drive: str, mode: str, box_scale: float = 1.0) -> dict:
     preview = mode != "no preview (tuned)"
     reference.mpc = {"preview": schema.MpcParams(), "no preview (tuned)": mpc_tuning.live_params()}.get(
         mode) or mpc_preview.preview_params(mpc_preview.PREVIEW, box_scale)
-    dut = mpc.CueingMpc(reference.mpc, reference.vestibular, reference.head_position, 9.81)
+    dut = mpc.CueingMpc(reference.mpc, reference.vestibular, reference.head_position, 9.81,
+                        **({} if whiten else {"whiten": False}))
     dut.solver = Recording()
     per_step, solve = [], dut.solve
 
@@ -90,7 +92,7 @@ def measure(drive: str, mode: str, box_scale: float = 1.0) -> dict:
     ms = 1e3 * per_step
     row = {"drive": drive, "mode": mode, "preview": preview, "box_scale": box_scale, "steps": response.steps,
            "failures": response.failures,
-           "qp_groups": [list(g) for g in dut.groups], "run_wall_s": wall,
+           "qp_groups": [list(g) for g in dut.groups], "run_wall_s": wall, "whiten": whiten,
            "load_1min_before": load_before, "load_1min_after": os.getloadavg()[0]}
     for k, name in ((0, "solve"), (1, "cpu"), (2, "osqp_setup"), (3, "osqp"), (5, "step"), (6, "step_cpu")):
         row.update(_stats(name, ms[:, k]))
@@ -104,6 +106,8 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--drives", nargs="+", default=list(drives.DRIVES), choices=drives.DRIVES)
     parser.add_argument("--modes", nargs="+", default=list(MODES), choices=MODES)
+    parser.add_argument("--no-whiten", action="store_true",
+                        help="the box programs in the unwhitened variables (mpc.CueingMpc whiten=False)")
     parser.add_argument("--json", default="docs/benchmarks/mpc_solve_time.json")
     parser.add_argument("--box-fit-json", default="docs/benchmarks/predictive_cueing.json",
                         help="a predictive_cueing.py JSON whose preview_box_fit gives the tuned preview's "
@@ -117,7 +121,7 @@ def main(argv=None):
     out = []
     for drive in args.drives:
         for mode in args.modes:
-            row = measure(drive, mode, float(fit.get(drive, {}).get("box_scale", 1.0)))
+            row = measure(drive, mode, float(fit.get(drive, {}).get("box_scale", 1.0)), not args.no_whiten)
             out.append(row)
             print(f"{drive:18s} {mode:18s} steps {row['steps']:5d} failures {row['failures']} "
                   f"solve median {row['solve_median_ms']:.2f} p99 {row['solve_p99_ms']:.2f} ms; "

@@ -168,7 +168,9 @@ class CueingMpc:
         self._con_x = SN @ Phi
         self._limit = np.tile(limit, len(self.constrained))
         self.E = E
-        self._E_pinv = np.linalg.pinv(E)  # least squares z of a plan (each block's mean), once
+        owner = blocking(N).argmax(axis=1)  # the block of each step (blocks are contiguous)
+        self._owner, self._starts = owner, np.flatnonzero(np.diff(owner, prepend=-1))
+        self._counts = np.diff(np.append(self._starts, N))[:, None]
         self._A = SN @ GaE
         self.groups = coupled_groups(self.H, self._A, m)
         self.solver = OsqpSolver()
@@ -217,9 +219,10 @@ class CueingMpc:
                 return MpcStep(fallback_input(state, self.params), False, elapsed, cpu)
             z[part.columns] = z_part
         # Warm start: the plan shifted by one step (blocks keep their values).
-        plan = (self.E @ z).reshape(-1, 6)
-        shifted = np.vstack([plan[1:], plan[-1:]]).ravel()
-        self._guess = self._E_pinv @ shifted
+        plan = z.reshape(-1, 6)[self._owner]  # E z
+        shifted = np.vstack([plan[1:], plan[-1:]])
+        # The least-squares z of the shifted plan: each block's mean (E's pseudo-inverse).
+        self._guess = (np.add.reduceat(shifted, self._starts, axis=0) / self._counts).ravel()
         self.last_plan, self.last_z = plan, z
         return MpcStep(plan[0].copy(), True, elapsed, cpu)
 
