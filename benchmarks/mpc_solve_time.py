@@ -60,6 +60,26 @@ def _stats(name, values_ms) -> dict:
 
 
 MODES = ("no preview (tuned)", "preview", "preview (tuned)")
+# Diagnostic modes (``--modes``, not run by default): which of the no-preview row's two
+# differences from "preview" (the prediction, the LIVE weights) costs the iterations.
+DIAGNOSTIC_MODES = ("no preview (default weights, LIVE decay)", "preview (LIVE weights)")
+
+
+def mode_params(mode: str, box_scale: float = 1.0) -> schema.MpcParams:
+    """The MPC parameters of ``mode`` (:data:`MODES`, :data:`DIAGNOSTIC_MODES`)."""
+    if mode == "no preview (tuned)":
+        return mpc_tuning.live_params()
+    if mode == "preview":
+        return schema.MpcParams()
+    if mode == "preview (tuned)":
+        return mpc_preview.preview_params(mpc_preview.PREVIEW, box_scale)
+    if mode == "no preview (default weights, LIVE decay)":
+        return schema.MpcParams(preview=False, prediction_decay=mpc_tuning.live_params().prediction_decay)
+    if mode == "preview (LIVE weights)":
+        p = mpc_tuning.live_params()
+        p.preview = True
+        return p
+    raise ValueError(f"mode: unknown {mode!r}")
 
 
 def measure(drive: str, mode: str, box_scale: float = 1.0, whiten: bool = True) -> dict:
@@ -69,9 +89,8 @@ def measure(drive: str, mode: str, box_scale: float = 1.0, whiten: bool = True) 
     vehicle = drives.drive(drive)
     reference = schema.WashoutReference(vehicle=drives.drive_source(drive), cueing="mpc")
     # The comparison's rows "MPC (no preview)", "MPC (preview)" and "MPC (preview, tuned)".
-    preview = mode != "no preview (tuned)"
-    reference.mpc = {"preview": schema.MpcParams(), "no preview (tuned)": mpc_tuning.live_params()}.get(
-        mode) or mpc_preview.preview_params(mpc_preview.PREVIEW, box_scale)
+    reference.mpc = mode_params(mode, box_scale)
+    preview = bool(reference.mpc.preview)
     dut = mpc.CueingMpc(reference.mpc, reference.vestibular, reference.head_position, 9.81,
                         **({} if whiten else {"whiten": False}))
     dut.solver = Recording()
@@ -105,7 +124,7 @@ def measure(drive: str, mode: str, box_scale: float = 1.0, whiten: bool = True) 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--drives", nargs="+", default=list(drives.DRIVES), choices=drives.DRIVES)
-    parser.add_argument("--modes", nargs="+", default=list(MODES), choices=MODES)
+    parser.add_argument("--modes", nargs="+", default=list(MODES), choices=MODES + DIAGNOSTIC_MODES)
     parser.add_argument("--no-whiten", action="store_true",
                         help="the box programs in the unwhitened variables (mpc.CueingMpc whiten=False)")
     parser.add_argument("--json", default="docs/benchmarks/mpc_solve_time.json")

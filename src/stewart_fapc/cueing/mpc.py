@@ -26,12 +26,10 @@ costs' coefficients and the constraints' bounds and solves each program with
 Drake's ``OsqpSolver`` runs ``osqp_setup`` (scaling, KKT factorisation) again on every
 ``Solve``, so the smaller programs also make that setup cheaper
 (``benchmarks/mpc_solve_time.py`` measures both). Each program is posed in the whitened
-variables w = U' z of its Hessian H_g = U U' (:func:`whitening`; the same QP: z = U'^-1 w,
-cost w'w / 2 + (U^-1 g)' w, the same constraint rows and bounds). OSQP's ADMM converges in
-fewer iterations on a QP whose Hessian is the identity than on the condensed Hessian (dense,
-its conditioning set by the weights; the Ruiz scaling OSQP applies is diagonal and cannot undo
-it), and at the same eps its solutions lie closer to the optimum (docs/predictive_cueing.md,
-"Solve time"). The constraints are hard (the QP is
+variables w = U' z of its Hessian H_g = U U' (:mod:`stewart_fapc.cueing.mpc_programs`: the same
+QP, z = U'^-1 w): OSQP's ADMM needs fewer iterations on its identity Hessian than on the dense
+condensed one, and at the same eps its solutions lie closer to the optimum
+(docs/predictive_cueing.md, "Solve time"). The constraints are hard (the QP is
 feasible from any state inside the box with rates inside the limit: all-zero inputs hold a
 state at rest). With ``MpcParams.stroke_constraint`` "jacobian" the box rows are replaced by
 the six strokes through the leg Jacobian at the present pose, re-linearised every step, which
@@ -50,12 +48,12 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg
-from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
+from pydrake.solvers import OsqpSolver, SolverOptions
 
 from stewart_fapc.config import schema
 from stewart_fapc.config.schema_cueing import STROKE_CONSTRAINTS
 from stewart_fapc.cueing import mpc_model, mpc_strokes
+from stewart_fapc.cueing.mpc_programs import _SubProblem, whitening  # noqa: F401 (mpc.whitening)
 from stewart_fapc.cueing.vehicle import VehicleMotion
 
 SINGLE_STEPS = 10  # first inputs each free; the rest held over blocks ...
@@ -255,69 +253,6 @@ def coupled_groups(H, A, inputs: int) -> list[tuple[int, ...]]:
         seen |= group
         groups.append(tuple(sorted(group)))
     return groups
-
-
-class _SubProblem:
-    """One independent QP of :func:`coupled_groups`: a Drake ``MathematicalProgram`` with the
-    fixed Hessian (a ``QuadraticCost`` built once), a ``LinearCost`` whose coefficients are
-    updated at every step and the constraint rows of its variables (bounds updated).
-
-    ``whiten``: the program is posed in the whitened variables w = U' z of the group's Hessian
-    H_g = U U' (:func:`whitening`): cost w'w / 2 + (T' g)' w, constraints A_g T w, z = T w,
-    T = U'^-1. The same QP (a bijective change of variables: same optimum, same constraint
-    rows and bounds, so OSQP's primal residual is in the same units); its Hessian is the
-    identity, so OSQP's ADMM needs fewer iterations (module docstring). A group whose Hessian is
-    not positive definite keeps z (``to_z`` None)."""
-
-    def __init__(self, H, A, axes, inputs: int, whiten: bool = True):
-        self.columns = np.flatnonzero(np.isin(np.arange(H.shape[0]) % inputs, axes))
-        touched = np.abs(A[:, self.columns]).sum(axis=1) > 0
-        self.rows = np.flatnonzero(touched)
-        Hg = H[np.ix_(self.columns, self.columns)]
-        Ag = A[np.ix_(self.rows, self.columns)]
-        self.to_z = self.to_w = None
-        if whiten:
-            self.to_z, self.to_w = whitening(Hg)
-            if self.to_z is not None:
-                Hg, Ag = np.eye(len(self.columns)), Ag @ self.to_z
-        self.prog = MathematicalProgram()
-        self.z = self.prog.NewContinuousVariables(len(self.columns), "w" if self.to_z is not None else "z")
-        self.prog.AddQuadraticCost(Hg, np.zeros(len(self.columns)), self.z, is_convex=True)
-        self.linear = self.prog.AddLinearCost(np.zeros(len(self.columns)), 0.0, self.z)
-        limit = np.full(len(self.rows), np.inf)
-        self.constraint = self.prog.AddLinearConstraint(Ag, -limit, limit, self.z)
-
-    def update(self, g, lower, upper) -> None:
-        """Set the step's linear term (``g`` of all the QP's variables) and bounds (all rows)."""
-        g = g[self.columns]
-        self.linear.evaluator().UpdateCoefficients(g if self.to_z is None else self.to_z.T @ g)
-        self.constraint.evaluator().set_bounds(lower[self.rows], upper[self.rows])
-
-    def guess(self, z) -> np.ndarray:
-        """The program's initial guess from a guess ``z`` of all the QP's variables."""
-        z = z[self.columns]
-        return z if self.to_w is None else self.to_w @ z
-
-    def solution(self, result) -> np.ndarray:
-        """This group's z from a ``MathematicalProgramResult`` of :attr:`prog` (whose only
-        decision variables are :attr:`z`, so ``GetSolution()`` is in their order)."""
-        x = result.GetSolution()
-        return x if self.to_z is None else self.to_z @ x
-
-
-def whitening(H) -> tuple[np.ndarray | None, np.ndarray | None]:
-    """(T, U') with H = U U', U upper triangular (the Cholesky factor of H in reversed variable
-    order), T = U'^-1 lower triangular: T' H T = I. (None, None) if H is not positive definite.
-    Lower triangular T keeps the condensed constraints' causal sparsity (a constraint at step k
-    involves the inputs up to k): A T is zero where A is, to the right of each row's last input."""
-    J = np.arange(len(H))[::-1]
-    try:
-        L = np.linalg.cholesky(H[np.ix_(J, J)])
-    except np.linalg.LinAlgError:
-        return None, None
-    Ut = L[np.ix_(J, J)].T  # U' (lower triangular)
-    T = scipy.linalg.solve_triangular(Ut, np.eye(len(H)), lower=True)
-    return T, Ut
 
 
 @dataclass
