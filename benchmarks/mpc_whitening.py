@@ -13,15 +13,20 @@ tightly (eps 1e-8, the reference optimum), and reports per step:
 - ``cost_gap``: J - J* of the QP's cost (its terms that depend on z; negative where the
   solution violates a constraint by up to the tolerance);
 - ``violation``: the largest constraint violation relative to its limit (-);
-- ``iterations``: OSQP's ADMM iterations, summed over the step's programs.
-Deterministic (no timing): the machine's load does not matter.
+- ``iterations``: OSQP's ADMM iterations, summed over the step's programs (deterministic);
+- ``step_cpu`` / ``step_wall``: the thread CPU and wall time of the whole ``CueingMpc.solve`` of
+  each (a) and (b), ms, solved one after the other on the same problem (the order alternating
+  from problem to problem), so both meet the same load: a comparison on a shared machine,
+  not the absolute figure (``benchmarks/mpc_solve_time.py``).
 
     PYTHONPATH=src .venv/bin/python benchmarks/mpc_whitening.py [--drives braking slalom]
-        [--json docs/benchmarks/mpc_whitening.json]
+        [--previous-live] [--json docs/benchmarks/mpc_whitening.json]
 """
 
 import argparse
 import json
+import os
+import time
 
 import numpy as np
 from pydrake.solvers import SolverOptions
@@ -31,6 +36,10 @@ from stewart_fapc.cueing import drives, mpc, mpc_tuning
 from stewart_fapc.files import atomic_write_text
 
 MODES = {"no preview (tuned)": mpc_tuning.live_params, "preview": schema.MpcParams}
+# mpc_tuning.LIVE before its re-tuning with the whitened programs (``--previous-live``: the
+# values docs/benchmarks/mpc_whitening.json was measured with).
+PREVIOUS_LIVE = {"decay": 1.1152507577023845, "pose": 0.6079855077837337, "rate": 0.20474629751235282,
+                 "terminal": 21.036546041166286, "omega": 2.2247845043026246}
 TIGHT = {"eps_abs": 1e-8, "eps_rel": 1e-8, "max_iter": 400000}
 
 
@@ -52,7 +61,7 @@ class Counting:
 def _mpc(params, whiten, options=None):
     reference = schema.WashoutReference(cueing="mpc", mpc=params)
     dut = mpc.CueingMpc(params, reference.vestibular, reference.head_position, 9.81, whiten=whiten)
-    dut.solver = Counting()
+    dut.solver, dut.timings = Counting(), []
     if options:
         dut.options = SolverOptions()
         for key, value in {**mpc.OSQP_OPTIONS, **options}.items():
@@ -78,7 +87,10 @@ def record(drive: str, params) -> list:
 
 def _solve(dut, state, ref, guess):
     dut._guess, before = guess.copy(), dut.solver.iterations
+    wall, cpu = time.perf_counter(), time.thread_time()
     step = dut.solve(state, ref)
+    wall, cpu = time.perf_counter() - wall, time.thread_time() - cpu
+    dut.timings.append((1e3 * cpu, 1e3 * wall))
     return step, dut.last_z if step.success else None, dut.solver.iterations - before
 
 
@@ -90,7 +102,7 @@ def compare(drive: str, mode: str) -> dict:
     tight = _mpc(params, False, TIGHT)
     per = {name: [] for name in duts}
     skipped, scale = 0, 0.0
-    for state, ref, guess in problems:
+    for k, (state, ref, guess) in enumerate(problems):
         best, z_best, _ = _solve(tight, state, ref, guess)
         if not best.success:
             skipped += 1
@@ -99,7 +111,8 @@ def compare(drive: str, mode: str) -> dict:
         g = tight._g_x @ state + tight._g_r @ ref.ravel()
         cost = lambda z: 0.5 * z @ tight.H @ z + g @ z  # noqa: E731
         offset = tight._con_x @ state
-        for name, dut in duts.items():
+        for name in (list(duts) if k % 2 else list(duts)[::-1]):
+            dut = duts[name]
             step, z, iterations = _solve(dut, state, ref, guess)
             if not step.success:
                 per[name].append((np.nan, np.nan, np.nan, iterations))
@@ -108,7 +121,7 @@ def compare(drive: str, mode: str) -> dict:
             per[name].append((float(np.max(np.abs(step.input - best.input))), cost(z) - cost(z_best),
                               violation, iterations))
     row = {"drive": drive, "mode": mode, "problems": len(problems), "tight_failed": skipped,
-           "input_scale": scale}
+           "input_scale": scale, "load_1min": os.getloadavg()[0]}
     for name, values in per.items():
         v = np.array(values, float)
         failed = int(np.sum(~np.isfinite(v[:, 0])))
@@ -120,14 +133,22 @@ def compare(drive: str, mode: str) -> dict:
                      "cost_gap_median": float(np.median(v[:, 1])), "cost_gap_p99": float(np.percentile(v[:, 1], 99)),
                      "violation_max": float(np.max(v[:, 2])),
                      "iterations_median": float(np.median(v[:, 3])), "iterations_p99": float(np.percentile(v[:, 3], 99))}
+        times = np.array(duts[name].timings)
+        for j, kind in enumerate(("step_cpu", "step_wall")):
+            row[name].update({f"{kind}_median_ms": float(np.median(times[:, j])),
+                              f"{kind}_p99_ms": float(np.percentile(times[:, j], 99))})
     return row
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--drives", nargs="+", default=["braking", "lane-change", "slalom"], choices=drives.DRIVES)
+    parser.add_argument("--previous-live", action="store_true",
+                        help="the no-preview mode with PREVIOUS_LIVE instead of mpc_tuning.LIVE")
     parser.add_argument("--json", default="docs/benchmarks/mpc_whitening.json")
     args = parser.parse_args(argv)
+    if args.previous_live:
+        MODES["no preview (tuned)"] = lambda: mpc_tuning.LiveTuning(dict(PREVIOUS_LIVE), 0.0, 0.0, 0).params()
     rows = []
     for drive in args.drives:
         for mode in MODES:
@@ -139,9 +160,13 @@ def main(argv=None):
                       f"{r['input_error_p99']:.3g} max {r['input_error_max']:.3g} ({100 * r['input_error_max_relative']:.1f} % "
                       f"of {row['input_scale']:.3g}); J - J* median {r['cost_gap_median']:.3g} p99 {r['cost_gap_p99']:.3g}; "
                       f"violation {100 * r['violation_max']:.2f} % of the limit; iterations median "
-                      f"{r['iterations_median']:.0f} p99 {r['iterations_p99']:.0f}; failures {r['failures']} "
-                      f"(tight failed on {row['tight_failed']} of {row['problems']})", flush=True)
-    payload = {"osqp_options": mpc.OSQP_OPTIONS, "tight": TIGHT, "rows": rows}
+                      f"{r['iterations_median']:.0f} p99 {r['iterations_p99']:.0f}; step cpu median "
+                      f"{r['step_cpu_median_ms']:.2f} p99 {r['step_cpu_p99_ms']:.2f} ms, wall median "
+                      f"{r['step_wall_median_ms']:.2f} p99 {r['step_wall_p99_ms']:.2f} ms; failures {r['failures']} "
+                      f"(tight failed on {row['tight_failed']} of {row['problems']}; load {row['load_1min']:.2f})",
+                      flush=True)
+    payload = {"osqp_options": mpc.OSQP_OPTIONS, "tight": TIGHT, "cores": os.cpu_count(),
+               "live": PREVIOUS_LIVE if args.previous_live else mpc_tuning.LIVE, "rows": rows}
     atomic_write_text(args.json, json.dumps(payload, indent=1))
     print(f"wrote {args.json}")
 
