@@ -38,10 +38,12 @@ from stewart_fapc.cueing.vehicle import VehicleMotion
 TRAINING_SEED = 7
 TRAINING_CYCLES = 3
 # The shipped result of ``benchmarks/mpc_live_tuning.py`` (trial values of :func:`suggest`).
-# 24 seeded TPE trials (seed 0): training objective 17.986 against 19.254 for the defaults
-# with the held prediction (docs/benchmarks/mpc_live_tuning.json).
-LIVE = {"decay": 1.1152507577023845, "pose": 0.6079855077837337, "rate": 0.20474629751235282,
-        "terminal": 21.036546041166286, "omega": 2.2247845043026246}
+# 24 seeded TPE trials (seed 0), re-run with the whitened programs (cueing.mpc_programs):
+# training objective 17.714 against 19.125 for the defaults with the held prediction
+# (docs/benchmarks/mpc_live_tuning.json). The earlier run with the unwhitened programs gave
+# decay 1.115 s, pose 0.608, rate 0.205, terminal 21.04, omega 2.225 (objective 17.986).
+LIVE = {"decay": 0.6694635539118384, "pose": 0.4658486556483156, "rate": 0.15299340714534757,
+        "terminal": 20.76431927099264, "omega": 2.7125587241233964}
 
 
 def weave(gravity: float = 9.81, amplitude: float = 2.0, period: float = 3.6, speed: float = 12.0,
