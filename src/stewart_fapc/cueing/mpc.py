@@ -25,7 +25,11 @@ costs' coefficients and the constraints' bounds and solves each program with
 ``OsqpSolver``, warm started (primal) from the previous plan shifted by one step.
 Drake's ``OsqpSolver`` runs ``osqp_setup`` (scaling, KKT factorisation) again on every
 ``Solve``, so the smaller programs also make that setup cheaper
-(``benchmarks/mpc_solve_time.py`` measures both). The constraints are hard (the QP is
+(``benchmarks/mpc_solve_time.py`` measures both). Each program is posed in the whitened
+variables w = U' z of its Hessian H_g = U U' (:mod:`stewart_fapc.cueing.mpc_programs`: the same
+QP, z = U'^-1 w): OSQP's ADMM needs fewer iterations on its identity Hessian than on the dense
+condensed one, and at the same eps its solutions lie closer to the optimum
+(docs/predictive_cueing.md, "Solve time"). The constraints are hard (the QP is
 feasible from any state inside the box with rates inside the limit: all-zero inputs hold a
 state at rest). With ``MpcParams.stroke_constraint`` "jacobian" the box rows are replaced by
 the six strokes through the leg Jacobian at the present pose, re-linearised every step, which
@@ -44,11 +48,12 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
+from pydrake.solvers import OsqpSolver, SolverOptions
 
 from stewart_fapc.config import schema
 from stewart_fapc.config.schema_cueing import STROKE_CONSTRAINTS
 from stewart_fapc.cueing import mpc_model, mpc_strokes
+from stewart_fapc.cueing.mpc_programs import _SubProblem, whitening  # noqa: F401 (mpc.whitening)
 from stewart_fapc.cueing.vehicle import VehicleMotion
 
 SINGLE_STEPS = 10  # first inputs each free; the rest held over blocks ...
@@ -112,11 +117,14 @@ class CueingMpc:
 
     ``params`` (schema.MpcParams), ``vestibular`` (schema.VestibularParams), ``head_position``
     (3, m, in {P}), ``gravity`` (m/s^2), ``geometry`` (schema.Geometry: needed by
-    ``params.stroke_constraint`` "jacobian", :mod:`stewart_fapc.cueing.mpc_strokes`).
+    ``params.stroke_constraint`` "jacobian", :mod:`stewart_fapc.cueing.mpc_strokes`),
+    ``whiten`` (the box programs in whitened variables, :class:`_SubProblem`; False: in z, as
+    before the change, kept to compare).
     """
 
     def __init__(self, params: schema.MpcParams, vestibular: schema.VestibularParams,
-                 head_position, gravity: float, geometry: schema.Geometry | None = None):
+                 head_position, gravity: float, geometry: schema.Geometry | None = None,
+                 whiten: bool = True):
         if params.stroke_constraint not in STROKE_CONSTRAINTS:
             raise ValueError(f"reference.mpc.stroke_constraint: unknown value {params.stroke_constraint!r}; "
                              f"choose one of {list(STROKE_CONSTRAINTS)}")
@@ -158,7 +166,9 @@ class CueingMpc:
         self._con_x = SN @ Phi
         self._limit = np.tile(limit, len(self.constrained))
         self.E = E
-        self._E_pinv = np.linalg.pinv(E)  # least squares z of a plan (each block's mean), once
+        owner = blocking(N).argmax(axis=1)  # the block of each step (blocks are contiguous)
+        self._owner, self._starts = owner, np.flatnonzero(np.diff(owner, prepend=-1))
+        self._counts = np.diff(np.append(self._starts, N))[:, None]
         self._A = SN @ GaE
         self.groups = coupled_groups(self.H, self._A, m)
         self.solver = OsqpSolver()
@@ -171,7 +181,7 @@ class CueingMpc:
                                                             params, geometry)
             self.groups = [tuple(range(m))]
         self._parts = ([] if self.coupled else
-                       [_SubProblem(self.H, self._A, axes, m) for axes in self.groups])
+                       [_SubProblem(self.H, self._A, axes, m, whiten) for axes in self.groups])
         self._guess = np.zeros(E.shape[1])
 
     def vehicle_reference(self, vehicle_state, vehicle_inputs) -> np.ndarray:
@@ -195,21 +205,22 @@ class CueingMpc:
                 self._guess = np.zeros_like(self._guess)
                 return MpcStep(fallback_input(state, self.params), False, elapsed, cpu)
         for part in self._parts:
-            part.linear.evaluator().UpdateCoefficients(g[part.columns])
-            part.constraint.evaluator().set_bounds(lower[part.rows], upper[part.rows])
+            part.update(g, lower, upper)
+            guess = part.guess(self._guess)
             start, cpu_start = time.perf_counter(), time.process_time()
-            result = self.solver.Solve(part.prog, self._guess[part.columns], self.options)
+            result = self.solver.Solve(part.prog, guess, self.options)
             elapsed += time.perf_counter() - start
             cpu += time.process_time() - cpu_start
-            z_part = result.GetSolution(part.z) if result.is_success() else None
+            z_part = part.solution(result) if result.is_success() else None
             if z_part is None or not np.all(np.isfinite(z_part)):
                 self._guess = np.zeros_like(self._guess)
                 return MpcStep(fallback_input(state, self.params), False, elapsed, cpu)
             z[part.columns] = z_part
         # Warm start: the plan shifted by one step (blocks keep their values).
-        plan = (self.E @ z).reshape(-1, 6)
-        shifted = np.vstack([plan[1:], plan[-1:]]).ravel()
-        self._guess = self._E_pinv @ shifted
+        plan = z.reshape(-1, 6)[self._owner]  # E z
+        shifted = np.vstack([plan[1:], plan[-1:]])
+        # The least-squares z of the shifted plan: each block's mean (E's pseudo-inverse).
+        self._guess = (np.add.reduceat(shifted, self._starts, axis=0) / self._counts).ravel()
         self.last_plan, self.last_z = plan, z
         return MpcStep(plan[0].copy(), True, elapsed, cpu)
 
@@ -242,25 +253,6 @@ def coupled_groups(H, A, inputs: int) -> list[tuple[int, ...]]:
         seen |= group
         groups.append(tuple(sorted(group)))
     return groups
-
-
-class _SubProblem:
-    """One independent QP of :func:`coupled_groups`: a Drake ``MathematicalProgram`` with the
-    fixed Hessian (a ``QuadraticCost`` built once), a ``LinearCost`` whose coefficients are
-    updated at every step and the constraint rows of its variables (bounds updated)."""
-
-    def __init__(self, H, A, axes, inputs: int):
-        self.columns = np.flatnonzero(np.isin(np.arange(H.shape[0]) % inputs, axes))
-        touched = np.abs(A[:, self.columns]).sum(axis=1) > 0
-        self.rows = np.flatnonzero(touched)
-        self.prog = MathematicalProgram()
-        self.z = self.prog.NewContinuousVariables(len(self.columns), "z")
-        Hg = H[np.ix_(self.columns, self.columns)]
-        self.prog.AddQuadraticCost(Hg, np.zeros(len(self.columns)), self.z, is_convex=True)
-        self.linear = self.prog.AddLinearCost(np.zeros(len(self.columns)), 0.0, self.z)
-        limit = np.full(len(self.rows), np.inf)
-        self.constraint = self.prog.AddLinearConstraint(A[np.ix_(self.rows, self.columns)], -limit,
-                                                        limit, self.z)
 
 
 @dataclass
