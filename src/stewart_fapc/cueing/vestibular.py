@@ -39,7 +39,6 @@ at zero, the rest equilibrium). :func:`otolith_system` and :func:`canal_system` 
 from __future__ import annotations
 
 import numpy as np
-import scipy.signal
 
 from stewart_fapc.config import schema
 from stewart_fapc.cueing import filters
@@ -62,6 +61,8 @@ def canal_transfer(params: schema.VestibularParams) -> tuple[np.ndarray, np.ndar
 
 def state_space(transfer) -> filters.StateSpace:
     """A SISO transfer function (num, den) as a :class:`~stewart_fapc.cueing.filters.StateSpace`."""
+    import scipy.signal  # here, not at import: scipy.signal costs ~1.7 s to import
+
     A, B, C, D = scipy.signal.tf2ss(*transfer)
     return filters.StateSpace(np.asarray(A, float), np.asarray(B, float), np.asarray(C, float),
                               np.asarray(D, float), ("sensed",))
@@ -101,6 +102,8 @@ def _check_times(times) -> tuple[np.ndarray, float]:
 
 
 def _filter(transfer, h: float, u: np.ndarray) -> np.ndarray:
+    import scipy.signal
+
     b, a, _ = scipy.signal.cont2discrete(transfer, h, method="zoh")
     return scipy.signal.lfilter(np.ravel(b), np.ravel(a), u, axis=0)
 
