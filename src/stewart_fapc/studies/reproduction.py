@@ -212,13 +212,17 @@ def _animation(result, path) -> Path:
     return save_html(meshcat, path)
 
 
+WORKER_BARS = 6  # ablation figures drawn in the worker by _figures (jobs > 1)
+
+
 def _figures(grouped: dict, out: Path, jobs: int = 1, alongside=None):
     """Write the paper's Figs. 11-28 analogues (from the default preset) and an ablation
     figure per scenario and preset; returns ``alongside()`` (None without).
 
-    ``jobs`` > 1: a worker process (joblib, the pool of the runs, idle by now) renders the
-    ablation figures (made from the metrics alone: nothing big to send) while this process
-    runs ``alongside`` (a callable, e.g. the animation) and renders the time-series figures.
+    ``jobs`` > 1: a worker process (joblib, the pool of the runs, idle by now) renders
+    :data:`WORKER_BARS` of the ablation figures (made from the metrics alone: nothing big to
+    send) while this process runs ``alongside`` (a callable, e.g. the animation) and renders
+    the time-series figures and the other ablation figures.
     The files are the same either way."""
     series, bars = _figure_specs(grouped)
     if jobs <= 1:
@@ -226,9 +230,13 @@ def _figures(grouped: dict, out: Path, jobs: int = 1, alongside=None):
         return alongside() if alongside is not None else None
     from joblib import Parallel, delayed
 
-    pending = Parallel(n_jobs=jobs, return_as="generator")([delayed(_render)(bars, out)])
+    # Balanced by their measured costs (one run, this machine): the worker's start (~1.7 s)
+    # and six ablation figures (~0.8 s each) against the time series (~0.3 s each, 12), the
+    # animation (~0.8 s) and the other three ablation figures here.
+    split = min(len(bars), WORKER_BARS)
+    pending = Parallel(n_jobs=jobs, return_as="generator")([delayed(_render)(bars[:split], out)])
     value = alongside() if alongside is not None else None
-    _render(series, out)
+    _render(series + bars[split:], out)
     for _ in pending:  # the worker's figures are written (or its error is raised here)
         pass
     return value
