@@ -334,6 +334,22 @@ validate_reference.__doc__ = _validate_reference.__doc__ + """
     Inside :func:`reuse_validation`, a motion cue is checked once per process."""
 
 
+def tick_table(trajectory: PoseTrajectory, period: float, duration: float) -> "TickTable":
+    """``TickTable(trajectory, period, duration)``; inside :func:`reuse_validation`, one table
+    per motion cue, period and duration per process (a pure function of them, as the check;
+    its arrays read-only, so that no run can change another's reference)."""
+    if _VALIDATED is None or type(trajectory) is not MotionCue:
+        return TickTable(trajectory, period, duration)
+    key = ("tick_table", repr((trajectory.geometry, trajectory.cue, float(period),
+                               float(duration))))
+    if key not in _VALIDATED:
+        table = TickTable(trajectory, period, duration)
+        for array in (table._x, table._v, table._a, table.times):
+            array.flags.writeable = False
+        _VALIDATED[key] = table
+    return _VALIDATED[key]
+
+
 def write_pose_csv(path, times, offsets) -> None:
     """Write a pose-offset table in the format :meth:`PoseSeries.from_csv` reads (atomic)."""
     lines = [",".join(POSE_COLUMNS)]
