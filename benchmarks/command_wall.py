@@ -9,6 +9,12 @@
   reproduce``'s command (the same with ``--animation`` and the default ``--jobs``, the cores);
 * ``stewart-fapc ablate --engine mujoco --jobs 2`` (7 x 10 s).
 
+Before each run, the machine's speed: the bare MuJoCo model of the reproduction (RK4 at
+5 ms, relay-like forcing of +-3 kN per leg, 2000 steps, in this process) in microseconds
+per step, ``mujoco_step_us`` per row (drake-facts measured 39-54 us on the machine of the
+issue's round; this shared VM's speed drifts by 20-30 % within a session), so a wall time can
+be read against the speed of the machine that gave it.
+
 Best of ``--repeats``; prints a table (with the CPU time, user + system, of the
 command and its worker processes: a loaded machine stretches the wall time more)
 and writes ``--json FILE`` (with the 1-minute load average before and after each run, so a
@@ -47,6 +53,27 @@ COMMANDS = {
 }
 
 
+def mujoco_step_us(steps: int = 2000) -> float:
+    """Microseconds per RK4 step of the reproduction's bare MuJoCo model (see the docstring)."""
+    import mujoco
+    import numpy as np
+
+    from stewart_fapc.config import loader
+    from stewart_fapc.platform.mjcf import platform_mjcf
+
+    scenario = loader.load_scenario("simulation")
+    scenario.plant.engine = "mujoco"
+    model = mujoco.MjModel.from_xml_string(platform_mjcf(scenario))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    signs = np.random.default_rng(0).choice([-3e3, 3e3], (steps // 2, model.nu))
+    start = time.perf_counter()
+    for row in signs:
+        data.ctrl[:] = row
+        mujoco.mj_step(model, data, 2)
+    return (time.perf_counter() - start) / steps * 1e6
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=2)
@@ -60,8 +87,9 @@ def main():
     for label, command in COMMANDS.items():
         if args.only not in label:
             continue
-        walls, cpus, loads = [], [], []
+        walls, cpus, loads, speeds = [], [], [], []
         for _ in range(args.repeats):
+            speeds.append(mujoco_step_us())
             load_before = os.getloadavg()[0]
             with tempfile.TemporaryDirectory() as out:
                 if args.keep:
@@ -76,10 +104,11 @@ def main():
                 loads.append([load_before, os.getloadavg()[0]])
         rows.append({"command": "stewart-fapc " + " ".join(command), "label": label,
                      "best_wall_s": min(walls), "walls_s": walls, "cpu_s": cpus,
-                     "load_1min_before_after": loads})
+                     "load_1min_before_after": loads, "mujoco_step_us": speeds})
         print(f"{label:50s} {min(walls):6.1f} s wall (runs: "
               f"{', '.join(f'{w:.1f}' for w in walls)}; CPU {', '.join(f'{c:.1f}' for c in cpus)}"
-              f" s; load {', '.join(f'{a:.1f}-{b:.1f}' for a, b in loads)})", flush=True)
+              f" s; load {', '.join(f'{a:.1f}-{b:.1f}' for a, b in loads)}; MuJoCo step "
+              f"{', '.join(f'{u:.0f}' for u in speeds)} us)", flush=True)
     if args.json:
         atomic_write_text(args.json, json.dumps({"load_average": os.getloadavg(), "rows": rows},
                                                 indent=2) + "\n")
