@@ -70,7 +70,7 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
     ``"animation"`` (None without).
     ``initial_stroke_offset``: (6, m) added to every run's initial strokes (a test of
     the report's sensitivity). ``figures``: write the PNG figures. ``loop``: "twin" (default)
-    or "diagram" (:data:`LOOPS`: how the MuJoCo runs are advanced; the same files either way)."""
+    or "diagram" (``LOOPS``: how the MuJoCo runs are advanced; the same files either way)."""
     if loop not in LOOPS:
         raise ValueError(f"loop: unknown value {loop!r}; choose one of {list(LOOPS)}")
     out = Path(out_dir)
@@ -220,7 +220,7 @@ def _figures(grouped: dict, out: Path, jobs: int = 1, alongside=None):
     figure per scenario and preset; returns ``alongside()`` (None without).
 
     ``jobs`` > 1: a worker process (joblib, the pool of the runs, idle by now) renders
-    :data:`WORKER_BARS` of the ablation figures (made from the metrics alone: nothing big to
+    ``WORKER_BARS`` of the ablation figures (made from the metrics alone: nothing big to
     send) while this process runs ``alongside`` (a callable, e.g. the animation) and renders
     the time-series figures and the other ablation figures.
     The files are the same either way."""
