@@ -249,6 +249,7 @@ def make_reference(scenario: schema.Scenario) -> PoseTrajectory:
 # Motion cues already checked in this process, kept only while reuse_validation() is on:
 # (geometry, cue, duration, step, margin) as text -> sample times. See reuse_validation.
 _VALIDATED: dict | None = None
+_TICK_TABLES: dict | None = None  # tick_table's tables inside reuse_validation (per block)
 
 
 @contextlib.contextmanager
@@ -266,13 +267,14 @@ def reuse_validation(cache: dict | None = None):
     block: a worker process passes the same dict to every run's block); None: a fresh
     one, dropped at the end of the block. Inside an outer block, the outer's.
     """
-    global _VALIDATED
-    outer = _VALIDATED
+    global _VALIDATED, _TICK_TABLES
+    outer, outer_tables = _VALIDATED, _TICK_TABLES
     _VALIDATED = outer if outer is not None else ({} if cache is None else cache)
+    _TICK_TABLES = outer_tables if outer_tables is not None else {}
     try:
         yield
     finally:
-        _VALIDATED = outer
+        _VALIDATED, _TICK_TABLES = outer, outer_tables
 
 
 def validate_reference(trajectory: PoseTrajectory, duration: float, step: float = 1e-3,
@@ -336,18 +338,18 @@ validate_reference.__doc__ = _validate_reference.__doc__ + """
 
 def tick_table(trajectory: PoseTrajectory, period: float, duration: float) -> "TickTable":
     """``TickTable(trajectory, period, duration)``; inside :func:`reuse_validation`, one table
-    per motion cue, period and duration per process (a pure function of them, as the check;
-    its arrays read-only, so that no run can change another's reference)."""
-    if _VALIDATED is None or type(trajectory) is not MotionCue:
+    per motion cue, period and duration for the block (a pure function of them, as the check;
+    its arrays read-only, so that no run can change another's reference; a reproduction
+    worker's block lasts as long as the worker)."""
+    if _TICK_TABLES is None or type(trajectory) is not MotionCue:
         return TickTable(trajectory, period, duration)
-    key = ("tick_table", repr((trajectory.geometry, trajectory.cue, float(period),
-                               float(duration))))
-    if key not in _VALIDATED:
+    key = repr((trajectory.geometry, trajectory.cue, float(period), float(duration)))
+    if key not in _TICK_TABLES:
         table = TickTable(trajectory, period, duration)
         for array in (table._x, table._v, table._a, table.times):
             array.flags.writeable = False
-        _VALIDATED[key] = table
-    return _VALIDATED[key]
+        _TICK_TABLES[key] = table
+    return _TICK_TABLES[key]
 
 
 def write_pose_csv(path, times, offsets) -> None:
