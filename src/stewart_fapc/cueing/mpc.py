@@ -118,7 +118,7 @@ class CueingMpc:
     ``params`` (schema.MpcParams), ``vestibular`` (schema.VestibularParams), ``head_position``
     (3, m, in {P}), ``gravity`` (m/s^2), ``geometry`` (schema.Geometry: needed by
     ``params.stroke_constraint`` "jacobian", :mod:`stewart_fapc.cueing.mpc_strokes`),
-    ``whiten`` (the box programs in whitened variables, :class:`_SubProblem`; False: in z, as
+    ``whiten`` (the box programs in whitened variables, ``mpc_programs._SubProblem``; False: in z, as
     before the change, kept to compare).
     """
 
