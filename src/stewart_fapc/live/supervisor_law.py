@@ -231,20 +231,19 @@ def limit_to_strokes(cue, strokes_of, lower: float, upper: float, points: int = 
     ``inside(scales, cue, lower, upper) -> (M,) bool``, if given, replaces the test on
     ``strokes_of`` (a compiled twin: :class:`stewart_fapc.live.kernels.SupervisorKernels`)."""
     cue = np.asarray(cue, dtype=float)
-    test = inside
 
-    def inside(scales):
-        if test is not None:
-            return test(scales, cue, lower, upper)
+    def fits(scales):
+        if inside is not None:
+            return inside(scales, cue, lower, upper)
         x = np.atleast_2d(strokes_of(np.outer(scales, cue)))
         return np.all(np.isfinite(x) & (x >= lower) & (x <= upper), axis=1)
 
-    if inside(np.array([1.0]))[0]:
+    if fits(np.array([1.0]))[0]:
         return 1.0, cue
     low, high = 0.0, 1.0
     for _ in range(rounds):
         scales = np.linspace(low, high, points + 1)
-        ok = inside(scales)
+        ok = fits(scales)
         if not ok[0]:  # not even the low end: neutral (or the known-good low end) only
             break
         last = int(np.argmin(ok)) - 1 if not np.all(ok) else points

@@ -35,23 +35,28 @@ from stewart_fapc.platform.mujoco_servo import mj_step
 COMPILED = mj_step is not None
 
 
-def _linear_period(model, data, steps, command, qpos, qvel, ctrl, slide_q, slide_v, dt, row,
-                   stroke_at, rate_at, acceleration_at):
-    """``steps`` MuJoCo steps under ``command`` (V); the tick's outputs into ``row``."""
-    n = command.shape[0]
-    for i in range(n):
+def _linear_steps(model, data, steps, command, ctrl, qvel, slide_v, rate_before):
+    """``steps`` MuJoCo steps under ``command`` (V), the slides' rates before the last step
+    into ``rate_before`` (``MujocoPlatform._advance``'s two ``mj_step`` calls)."""
+    for i in range(command.shape[0]):
         ctrl[i] = command[i]
     for _ in range(steps - 1):
         mj_step(model, data)
-    rate_before = np.empty(n)
-    for i in range(n):
+    for i in range(slide_v.shape[0]):
         rate_before[i] = qvel[slide_v[i]]
     mj_step(model, data)
-    for i in range(n):
-        row[stroke_at + i] = qpos[slide_q[i]]
-        rate = qvel[slide_v[i]]
-        row[rate_at + i] = rate
-        row[acceleration_at + i] = (rate - rate_before[i]) / dt
+
+
+LINEAR_STEPS = compiled(_linear_steps) if COMPILED else None
+
+
+def _linear_period(model, data, steps, command, qpos, qvel, ctrl, slide_q, slide_v, dt, row,
+                   stroke_at, rate_at, acceleration_at):
+    """``steps`` MuJoCo steps under ``command`` (V); the tick's outputs into ``row``."""
+    rate_before = np.empty(command.shape[0])
+    LINEAR_STEPS(model, data, steps, command, ctrl, qvel, slide_v, rate_before)
+    write_outputs(qpos, qvel, slide_q, slide_v, rate_before, dt, row, stroke_at, rate_at,
+                  acceleration_at)
 
 
 _LINEAR = compiled(_linear_period) if COMPILED else None
@@ -178,5 +183,5 @@ def _log(row, at, held_at, held_values, force, valve, measured, wired, servo, se
         row[at["valve_flags"]:at["valve_flags"] + 2 * n] = servo_state[4 * n:6 * n]
 
 
-__all__ = ["COMPILED", "dac", "linear_period", "linear_period_python", "run_python",
+__all__ = ["COMPILED", "LINEAR_STEPS", "dac", "linear_period", "linear_period_python", "run_python",
            "sensor_sample", "write_outputs"]

@@ -35,6 +35,7 @@ from stewart_fapc.control.laws.tick_kernel_parts import _FAN as _FAN_FLAG
 from stewart_fapc.control.laws.tick_kernel_parts import _OK
 from stewart_fapc.control.laws.tick_kernel_parts import _XH as _XH_FLAG
 from stewart_fapc.loop.simulation import SimulationError
+from stewart_fapc.loop.twin_parts import LINEAR_STEPS, dac, sensor_sample, write_outputs
 from stewart_fapc.platform.kinematics import NUM_LEGS
 from stewart_fapc.platform.actuators.servo_valve_kernel import compiled
 from stewart_fapc.platform.mujoco_servo import _PERIOD, mj_step
@@ -80,18 +81,9 @@ def _advance(k, model, data, config, at, valve, table, qpos, qvel, ctrl, slide_q
             row[at[_PRESSURES] + i] = servo_state[2 * n + i]
             row[at[_FLAGS] + i] = servo_state[4 * n + i]
     else:
-        for i in range(n):
-            ctrl[i] = valve[i]
-        for _ in range(steps - 1):
-            mj_step(model, data)
-        for i in range(n):
-            rate_before[i] = qvel[slide_v[i]]
-        mj_step(model, data)
-    for i in range(n):
-        row[at[_STROKE] + i] = qpos[slide_q[i]]
-        rate = qvel[slide_v[i]]
-        row[at[_RATE] + i] = rate
-        row[at[_ACCELERATION] + i] = (rate - rate_before[i]) / dt
+        LINEAR_STEPS(model, data, steps, valve, ctrl, qvel, slide_v, rate_before)
+    write_outputs(qpos, qvel, slide_q, slide_v, rate_before, dt, row, at[_STROKE], at[_RATE],
+                  at[_ACCELERATION])
     plant, nq = at[_PLANT], config[_NQ]
     for i in range(nq):
         row[plant + i] = qpos[q_perm[i]]
@@ -118,9 +110,7 @@ def sense(k, config, at, table, noise, resolution, samples, measured, state, rat
         for i in range(n):
             measured[i] = row[at[_STROKE] + i]
     else:
-        for i in range(n):
-            x = row[at[_STROKE] + i] + noise[k, i]
-            samples[k, i] = x if resolution <= 0.0 else resolution * np.rint(x / resolution)
+        sensor_sample(row[at[_STROKE]:at[_STROKE] + n], noise[k], resolution, samples[k])
         j = max(k - config[_DELAY], 0)
         for i in range(n):
             measured[i] = samples[j, i]
@@ -167,9 +157,8 @@ def control(k, config, at, table, state, measured, xd, vd, ad, memberships, scal
     for i in range(state.shape[0]):
         state[i] = next_state[i]
     row = table[k]
+    dac(force, gain, dac_step, valve)
     for i in range(n):
-        u = gain * force[i]
-        valve[i] = u if dac_step <= 0.0 else dac_step * np.rint(u / dac_step)
         row[at[_FORCE] + i] = force[i]
         row[at[_VALVE] + i] = valve[i]
     for i in range(held.shape[0]):
