@@ -83,3 +83,20 @@ def test_an_unknown_loop_is_refused_naming_the_choices(tmp_path):
         reproduction.reproduce(tmp_path, loop="fast", **ARGUMENTS)
     with pytest.raises(ValueError, match="twin: unknown value 'yes'"):
         ensemble.run_tasks([], twin="yes")
+
+
+def _divide(a, b):
+    return a / b
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_extra_calls_share_the_pool_and_follow_the_outputs(jobs):
+    base = reproduction.loader.load_scenario("simulation")
+    base.duration, base.plant.engine = 0.2, "mujoco"
+    alone = ensemble.run_tasks([(base, False)], progress=False)
+    outputs = ensemble.run_tasks([(base, False)], jobs=jobs, progress=False,
+                                 extra=[(_divide, (1.0, 4.0)), (_divide, (3.0, 2.0))])
+    assert len(outputs) == 3 and outputs[1:] == [0.25, 1.5]
+    assert repr(outputs[0][1]) == repr(alone[0][1])  # (NaN: a 0.2 s run) the task's figures, unchanged by the calls beside it
+    with pytest.raises(ZeroDivisionError):
+        ensemble.run_tasks([], jobs=jobs, progress=False, extra=[(_divide, (1.0, 0.0))])

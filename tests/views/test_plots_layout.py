@@ -9,7 +9,7 @@ from PIL import Image
 from stewart_fapc.config import loader
 from stewart_fapc.config.variants import variant_scenario
 from stewart_fapc.loop.results import Signal, SimulationResult
-from stewart_fapc.studies import ablation, reproduction
+from stewart_fapc.studies import ablation, ensemble, reproduction
 from stewart_fapc.views import plots
 
 
@@ -109,12 +109,14 @@ def test_no_text_of_a_reproduction_figure_is_clipped_or_overlaps(grouped, index)
     plots.plt.close(figure)
 
 
-def test_the_worker_writes_the_same_files_as_this_process(grouped, tmp_path):
+def test_the_workers_write_the_same_files_as_this_process(grouped, tmp_path):
     serial, parallel = tmp_path / "serial", tmp_path / "parallel"
     serial.mkdir()
     parallel.mkdir()
-    assert reproduction._figures(grouped, serial, 1, alongside=lambda: "done") == "done"
-    assert reproduction._figures(grouped, parallel, 2) is None
+    for folder, jobs in ((serial, 1), (parallel, 2)):  # the figures as the reproduction draws them
+        paths = ensemble.run_tasks([], jobs=jobs, progress=False,
+                                   extra=reproduction._figure_calls(grouped, folder))
+        assert sorted(p.name for [p] in paths) == sorted(p.name for p in folder.iterdir())
     names = sorted(p.name for p in serial.iterdir())
     assert len(names) == 12 + 2 and "ablation_experiment-like_default.png" in names
     assert names == sorted(p.name for p in parallel.iterdir())

@@ -152,34 +152,48 @@ TWIN_USES = ("members", "all", "none")  # run_tasks' ``twin``
 
 
 def run_tasks(tasks: list, jobs: int = 1, progress: bool = True, desc: str = "runs",
-              twin: str = "members") -> list:
+              twin: str = "members", extra=()) -> list:
     """Simulate each (scenario, keep_result); returns (ablation row, run_figures, result or
     None) per task, in order (worker processes with ``jobs`` > 1, as ablation.run_variants).
     ``twin``: which tasks run on the diagram-free twin where it supports the scenario
     (:mod:`stewart_fapc.loop.twin`: the same result, signals, figures and row, bit for bit,
     at about half the CPU time): "members" (the tasks whose result is not kept: ensemble
     members), "all" (kept results too: the reproduction's nominal runs) or "none" (every
-    task on Drake's Simulator)."""
+    task on Drake's Simulator).
+
+    ``extra``: (function, arguments) calls for the same workers, dispatched ahead of the
+    tasks (the reproduction's figures and animation while its ensemble runs, so that no
+    core waits for the other at the end); their values follow the tasks' outputs in the
+    returned list, and an error of one is raised here. The progress bar counts them too."""
     if twin not in TWIN_USES:
         raise ValueError(f"twin: unknown value {twin!r}; choose one of {list(TWIN_USES)}")
     from tqdm import tqdm
 
-    bar = tqdm(total=len(tasks), desc=desc, disable=not progress, unit="run")
+    extra = list(extra)
+    bar = tqdm(total=len(tasks) + len(extra), desc=desc, disable=not progress, unit="call"
+               if extra else "run")
     outputs = []
     if jobs == 1:
         from stewart_fapc.loop.trajectories import reuse_validation
 
+        values = []
+        for function, arguments in extra:
+            values.append(function(*arguments))
+            bar.update()
         with reuse_validation():
             for task in tasks:
                 outputs.append(_task(*task, twin))
                 bar.update()
+        outputs += values
     else:
         from joblib import Parallel, delayed
 
-        for output in Parallel(n_jobs=jobs, return_as="generator")(
-                delayed(_task)(*task, twin) for task in tasks):
+        calls = [delayed(function)(*arguments) for function, arguments in extra]
+        calls += [delayed(_task)(*task, twin) for task in tasks]
+        for output in Parallel(n_jobs=jobs, return_as="generator")(calls):
             outputs.append(output)
             bar.update()
+        outputs = outputs[len(extra):] + outputs[:len(extra)]
     bar.close()
     return outputs
 

@@ -15,7 +15,6 @@ to a result: "≈" means within a factor of 2 of the paper's figure.
 from __future__ import annotations
 
 import copy
-import functools
 import json
 from pathlib import Path
 
@@ -117,9 +116,17 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
     for (scenario_name, preset, scenario), output in zip(runs, nominal):
         grouped.setdefault((scenario_name, preset), {})[
             (scenario.controller, scenario.compensator)] = output[2]
+    # The figures and the animation need the nominal runs alone: they are drawn on the
+    # workers beside the rest of the ensembles (ensemble.run_tasks' extra).
+    drawing = _figure_calls(grouped, out) if figures else []
+    if animation is not None:
+        proposed = grouped[(runs[0][0], runs[0][1])][("observer-smc", "fapc+rpc")]
+        drawing.append((_animation, (proposed, animation)))
     more = ensemble.run_tasks([(ensemble.member_scenario(runs[i][2], m), False) for i, m in extra],
-                              jobs=jobs, progress=progress, desc="ensemble",
-                              twin=LOOPS[loop])
+                              jobs=jobs, progress=progress,
+                              desc="ensemble and figures" if drawing else "ensemble",
+                              twin=LOOPS[loop], extra=drawing)
+    drawn, more = more[len(extra):], more[:len(extra)]
     for (i, _), output in zip(extra, more):
         member_figures[i].append(output[1])
     rows = [o[0] for o in nominal]
@@ -151,15 +158,8 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
     atomic_write_text(out / "claims_summary.md", claims_summary_markdown(all_claims))
     atomic_write_text(out / "claims.json", json.dumps(json_safe(report), indent=2) + "\n")
     ablation.write_table(rows, out, extra_keys=("scenario",), spread_keys=SPREAD_KEYS)
-    animate = None
-    if animation is not None:
-        proposed = grouped[(runs[0][0], runs[0][1])][("observer-smc", "fapc+rpc")]
-        animate = functools.partial(_animation, proposed, animation)
-    if figures:
-        animation = _figures(grouped, out, jobs, alongside=animate)
-    elif animate is not None:
-        animation = animate()
-    return {"claims": all_claims, "rows": rows, "animation": animation}
+    return {"claims": all_claims, "rows": rows,
+            "animation": drawn[-1] if animation is not None else None}
 
 
 # The ablation table's spread columns: the ensemble's size, whether the run is chaotic
@@ -212,34 +212,12 @@ def _animation(result, path) -> Path:
     return save_html(meshcat, path)
 
 
-WORKER_BARS = 6  # ablation figures drawn in the worker by _figures (jobs > 1)
-
-
-def _figures(grouped: dict, out: Path, jobs: int = 1, alongside=None):
-    """Write the paper's Figs. 11-28 analogues (from the default preset) and an ablation
-    figure per scenario and preset; returns ``alongside()`` (None without).
-
-    ``jobs`` > 1: a worker process (joblib, the pool of the runs, idle by now) renders
-    ``WORKER_BARS`` of the ablation figures (made from the metrics alone: nothing big to
-    send) while this process runs ``alongside`` (a callable, e.g. the animation) and renders
-    the time-series figures and the other ablation figures.
-    The files are the same either way."""
+def _figure_calls(grouped: dict, out: Path) -> list:
+    """(function, arguments) per figure of :func:`_figure_specs`, each writing one PNG into
+    ``out`` (:func:`_render`): the ablation figures first (the longest, ~1 s each against
+    ~0.3-0.7 s for a time series), so the workers' last calls are short."""
     series, bars = _figure_specs(grouped)
-    if jobs <= 1:
-        _render(series + bars, out)
-        return alongside() if alongside is not None else None
-    from joblib import Parallel, delayed
-
-    # Balanced by their measured costs (one run, this machine): the worker's start (~1.7 s)
-    # and six ablation figures (~0.8 s each) against the time series (~0.3 s each, 12), the
-    # animation (~0.8 s) and the other three ablation figures here.
-    split = min(len(bars), WORKER_BARS)
-    pending = Parallel(n_jobs=jobs, return_as="generator")([delayed(_render)(bars[:split], out)])
-    value = alongside() if alongside is not None else None
-    _render(series + bars[split:], out)
-    for _ in pending:  # the worker's figures are written (or its error is raised here)
-        pass
-    return value
+    return [(_render, ([spec], out)) for spec in bars + series]
 
 
 def _figure_specs(grouped: dict) -> tuple[list, list]:
