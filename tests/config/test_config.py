@@ -171,3 +171,16 @@ def test_the_plant_step_and_integrator_default_per_engine_and_actuator_law(write
     scenario.plant.time_step = 3e-3
     with pytest.raises(schema.ConfigError, match="plant.time_step"):
         validation.validate_scenario(scenario)
+
+
+def test_a_loaded_preset_is_a_copy_and_a_changed_file_is_read_again(tmp_path):
+    first = loader.load_preset("default")
+    first.smc.eps_c = 123.0  # a caller's change is its own
+    assert loader.load_preset("default").smc.eps_c == 0.5
+    path = tmp_path / "mine.yaml"
+    text = loader.preset_path("default").read_text()
+    path.write_text(text)
+    assert loader.load_preset(str(path)).smc.eps_c == 0.5
+    assert "eps_c: 0.5" in text
+    path.write_text(text.replace("eps_c: 0.5", "eps_c: 0.25"))  # another size: a new version
+    assert loader.load_preset(str(path)).smc.eps_c == 0.25

@@ -89,11 +89,22 @@ def _load(schema, path: Path, defaults=None, what: str = ""):
         raise ConfigError(f"{path}: malformed {what or schema.__name__}: {error}") from error
 
 
+# Parsed and validated presets by (file, its modification time and size): a reproduction
+# builds a scenario per variant and preset (63), and each parse of a preset's YAML (pure
+# Python) takes ~20 ms. Callers get a deep copy, so no caller sees another's changes.
+_PRESETS: dict = {}
+
+
 def load_preset(name: str = "default") -> ControlParams:
-    """Load a controller preset by name or path, validated."""
-    params = _load(ControlParams, preset_path(name), defaults=ControlParams(), what="preset")
-    validate_control(params, "control")
-    return params
+    """Load a controller preset by name or path, validated (parsed once per file version)."""
+    path = preset_path(name).resolve()
+    status = path.stat()
+    key = (str(path), status.st_mtime_ns, status.st_size)
+    if key not in _PRESETS:
+        params = _load(ControlParams, path, defaults=ControlParams(), what="preset")
+        validate_control(params, "control")
+        _PRESETS[key] = params
+    return copy.deepcopy(_PRESETS[key])
 
 
 def load_scenario(path: str | os.PathLike | None = None) -> Scenario:
