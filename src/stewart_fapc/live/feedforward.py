@@ -17,7 +17,7 @@ supervisor's commanded pose and its rate and acceleration at tick k (Dasgupta &
 Mruthyunjaya 1998; Tsai 2000; the law's docstring). The rate and acceleration are the
 analytic derivatives of the supervisor's quintic blends where it has them (the return to
 neutral, the soft start, the park) and the limiter's backward differences on the live
-cue (:func:`~stewart_fapc.live.supervisor_law.feedforward_motion`).
+cue (:func:`~stewart_fapc.live.motion_limits.feedforward_motion`).
 
 With ``control.payload_estimate`` on, the block also keeps the payload estimate m^
 (:class:`~stewart_fapc.control.laws.payload_estimate.PayloadEstimator`, Ioannou & Sun

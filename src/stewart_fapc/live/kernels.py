@@ -29,7 +29,7 @@ import math
 import numpy as np
 
 from stewart_fapc.control.laws.tick_kernel_parts import compiled
-from stewart_fapc.live.supervisor_law import CATCH_UP_TICKS, FOLLOW_TOLERANCE
+from stewart_fapc.live.motion_limits import CATCH_UP_TICKS, FOLLOW_TOLERANCE
 from stewart_fapc.platform import kinematics
 
 NUM_LEGS = kinematics.NUM_LEGS

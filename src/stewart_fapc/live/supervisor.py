@@ -67,7 +67,7 @@ class SafetySupervisor(LeafSystem):
     * ``feedforward_rate`` (6, m/s and rad/s), ``feedforward_acceleration`` (6, m/s^2 and
       rad/s^2): the commanded pose's rate and acceleration for the inverse-dynamics
       feedforward, analytic along the quintic blends (soft start, return, park), else the
-      limiter's (:func:`~stewart_fapc.live.supervisor_law.feedforward_motion`).
+      limiter's (:func:`~stewart_fapc.live.motion_limits.feedforward_motion`).
 
     ``interventions`` lists every :class:`~stewart_fapc.live.supervisor_law.Intervention`
     of the run (reset by :meth:`set_initial_state`).
