@@ -10,8 +10,8 @@
 * ``stewart-fapc ablate --engine mujoco --jobs 2`` (7 x 10 s).
 
 Before each run, the machine's speed: the bare MuJoCo model of the reproduction (RK4 at
-5 ms, relay-like forcing of +-3 kN per leg, 2000 steps, in this process) in microseconds
-per step, ``mujoco_step_us`` per row (drake-facts measured 39-54 us on the machine of the
+5 ms, relay-like forcing of +-3 kN per leg, the median of 5 runs of 2000 steps, in this
+process) in microseconds per step, ``mujoco_step_us`` per row (drake-facts measured 39-54 us on the machine of the
 issue's round; this shared VM's speed drifts by 20-30 % within a session), so a wall time can
 be read against the speed of the machine that gave it.
 
@@ -53,8 +53,16 @@ COMMANDS = {
 }
 
 
-def mujoco_step_us(steps: int = 2000) -> float:
-    """Microseconds per RK4 step of the reproduction's bare MuJoCo model (see the docstring)."""
+def mujoco_step_us(steps: int = 2000, repeats: int = 5) -> float:
+    """Microseconds per RK4 step of the reproduction's bare MuJoCo model (see the docstring):
+    the median of ``repeats`` runs of ``steps`` steps (one run of 0.1-0.4 s is as noisy as
+    the machine)."""
+    import statistics
+
+    return statistics.median(_mujoco_step_us(steps) for _ in range(repeats))
+
+
+def _mujoco_step_us(steps: int) -> float:
     import mujoco
     import numpy as np
 
