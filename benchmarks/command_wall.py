@@ -22,7 +22,11 @@ figure taken on a shared machine can be judged); ``--only TEXT`` runs the rows w
 contains it.
 
     .venv/bin/python benchmarks/command_wall.py [--repeats 2] [--only TEXT] [--json FILE]
-        [--keep DIR]
+        [--keep DIR] [--against OTHER/src]
+
+``--against``: each run alternates with the same command on another revision's source tree
+(imported by PYTHONPATH: e.g. a ``git worktree`` of the revision before a change), and the
+rows give both and their ratios run by run: like with like on the same machine state.
 """
 
 import argparse
@@ -82,6 +86,39 @@ def _mujoco_step_us(steps: int) -> float:
     return (time.perf_counter() - start) / steps * 1e6
 
 
+def _run(executable: Path, command: list, label: str, keep, source=None) -> dict:
+    """One timed run of ``command`` (fresh process; ``source``: a source tree to import the
+    package from instead, by PYTHONPATH) with the machine's speed before it."""
+    speed = mujoco_step_us()
+    load_before = os.getloadavg()[0]
+    environment = dict(os.environ)
+    if source is not None:
+        environment["PYTHONPATH"] = str(Path(source).resolve())
+    with tempfile.TemporaryDirectory() as out:
+        if keep:
+            out = str(Path(keep) / label.replace(" ", "_").replace("/", "_"))
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        start = time.perf_counter()
+        subprocess.run([str(executable), *command, "--out", out], check=True,
+                       capture_output=True, env=environment)
+        wall = time.perf_counter() - start
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return {"wall": wall, "cpu": after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime,
+            "load": [load_before, os.getloadavg()[0]], "speed": speed}
+
+
+def _row(command: list, label: str, runs: list) -> dict:
+    walls, cpus = [r["wall"] for r in runs], [r["cpu"] for r in runs]
+    loads, speeds = [r["load"] for r in runs], [r["speed"] for r in runs]
+    print(f"{label:50s} {min(walls):6.1f} s wall (runs: "
+          f"{', '.join(f'{w:.1f}' for w in walls)}; CPU {', '.join(f'{c:.1f}' for c in cpus)}"
+          f" s; load {', '.join(f'{a:.1f}-{b:.1f}' for a, b in loads)}; MuJoCo step "
+          f"{', '.join(f'{u:.0f}' for u in speeds)} us)", flush=True)
+    return {"command": "stewart-fapc " + " ".join(command), "label": label,
+            "best_wall_s": min(walls), "walls_s": walls, "cpu_s": cpus,
+            "load_1min_before_after": loads, "mujoco_step_us": speeds}
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=2)
@@ -89,34 +126,30 @@ def main():
     parser.add_argument("--only", default="", help="run only the rows whose label contains this")
     parser.add_argument("--keep", help="write the (last) outputs of each row into this folder "
                                        "(a subfolder per row) instead of a temporary one")
+    parser.add_argument("--against", help="a source tree (its src/ folder) of another revision: "
+                                          "each run alternates with the same command on it, so "
+                                          "the two are compared on the same machine state")
     args = parser.parse_args()
     executable = Path(sys.executable).with_name("stewart-fapc")
     rows = []
     for label, command in COMMANDS.items():
         if args.only not in label:
             continue
-        walls, cpus, loads, speeds = [], [], [], []
+        runs, others = [], []
         for _ in range(args.repeats):
-            speeds.append(mujoco_step_us())
-            load_before = os.getloadavg()[0]
-            with tempfile.TemporaryDirectory() as out:
-                if args.keep:
-                    out = str(Path(args.keep) / label.replace(" ", "_").replace("/", "_"))
-                before = resource.getrusage(resource.RUSAGE_CHILDREN)
-                start = time.perf_counter()
-                subprocess.run([str(executable), *command, "--out", out], check=True,
-                               capture_output=True)
-                walls.append(time.perf_counter() - start)
-                after = resource.getrusage(resource.RUSAGE_CHILDREN)
-                cpus.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
-                loads.append([load_before, os.getloadavg()[0]])
-        rows.append({"command": "stewart-fapc " + " ".join(command), "label": label,
-                     "best_wall_s": min(walls), "walls_s": walls, "cpu_s": cpus,
-                     "load_1min_before_after": loads, "mujoco_step_us": speeds})
-        print(f"{label:50s} {min(walls):6.1f} s wall (runs: "
-              f"{', '.join(f'{w:.1f}' for w in walls)}; CPU {', '.join(f'{c:.1f}' for c in cpus)}"
-              f" s; load {', '.join(f'{a:.1f}-{b:.1f}' for a, b in loads)}; MuJoCo step "
-              f"{', '.join(f'{u:.0f}' for u in speeds)} us)", flush=True)
+            if args.against:
+                others.append(_run(executable, command, label, None, args.against))
+            runs.append(_run(executable, command, label, args.keep))
+        rows.append(_row(command, label, runs))
+        if args.against:
+            row = _row(command, f"{label} [against]", others)
+            row["source"] = str(Path(args.against).resolve())
+            row["wall_ratio_this_over_against"] = [a["wall"] / b["wall"] for a, b in zip(runs, others)]
+            row["cpu_ratio_this_over_against"] = [a["cpu"] / b["cpu"] for a, b in zip(runs, others)]
+            print(f"{'':50s} this / against: wall "
+                  f"{', '.join(f'{r:.3f}' for r in row['wall_ratio_this_over_against'])}, CPU "
+                  f"{', '.join(f'{r:.3f}' for r in row['cpu_ratio_this_over_against'])}", flush=True)
+            rows.append(row)
     if args.json:
         atomic_write_text(args.json, json.dumps({"load_average": os.getloadavg(), "rows": rows},
                                                 indent=2) + "\n")
