@@ -155,6 +155,52 @@ def test_a_diverging_run_raises_as_the_diagram_does(tmp_path, monkeypatch):
     assert str(mine.value).split(" failed at ")[1] == str(diagram.value).split(" failed at ")[1]
 
 
+def count_compiled_calls(monkeypatch):
+    """Wrap twin_tick.TICKS: the list of the (first, stop) tick spans it is called with."""
+    calls, ticks = [], twin_tick.TICKS
+
+    def counted(first, stop, *arguments):
+        calls.append((first, stop))
+        return ticks(first, stop, *arguments)
+
+    monkeypatch.setattr(twin_tick, "TICKS", counted)
+    return calls
+
+
+@pytest.mark.parametrize("variant", ablation.VARIANTS, ids="/".join)
+def test_a_run_without_the_fan_is_one_compiled_call(variant, monkeypatch):
+    # Without the FAN's bells (numpy's power between a tick's halves) the whole run is one
+    # compiled call; with them, one per tick (ticks 0 .. N, in order).
+    assert twin_tick.AVAILABLE
+    scenario = reproduction_scenario("experiment-like", *variant, member=1)
+    calls = count_compiled_calls(monkeypatch)
+    result = twin.simulate_twin(scenario, 0.2)
+    ticks = len(result["true_stroke"])
+    if "fapc" in variant[1]:
+        assert calls == [(k, k + 1) for k in range(ticks)]
+    else:
+        assert calls == [(0, ticks)]
+
+
+def test_a_diverging_run_without_the_fan_raises_from_its_one_compiled_call(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo's MUJOCO_LOG.TXT
+    scenario = reproduction_scenario("simulation", "conventional-smc", "none", preset="default")
+    scenario.control.nominal.mass = [1e6] * 6
+    scenario.actuator.valve_limit = 1e9
+    calls = count_compiled_calls(monkeypatch)
+    with pytest.raises(RuntimeError) as mine:
+        twin.simulate_twin(scenario, 1.0)
+    assert calls == [(0, 101)]  # one call for ticks 0 .. 100; it stopped early
+    assert type(mine.value).__name__ == "SimulationError"
+    message = str(mine.value)
+    time = float(message.split(" failed at t = ")[1].split(" s")[0])
+    assert 0.0 < time < 1.0 and "MuJoCo diverged" in message, message
+    # The same message as the Python loop's (which checks each period with numpy's sum).
+    with pytest.raises(RuntimeError) as python:
+        twin.simulate_twin(scenario, 1.0, loop="python")
+    assert str(python.value) == message
+
+
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_the_python_loop_is_the_compiled_loop(name, monkeypatch):
     # The fallback where mj_step is not reachable from compiled code: the same numbers.

@@ -112,6 +112,47 @@ def dac(force, gain, resolution, out):
         out[i] = x if resolution <= 0.0 else resolution * np.rint(x / resolution)
 
 
+@compiled
+def pairwise_sum(a, start, n):
+    """``np.add.reduce(a[start:start + n])`` of a contiguous float64 array, bit for bit: numpy's
+    pairwise summation (``DOUBLE_pairwise_sum`` of numpy's ``loops_utils.h.src``: a plain
+    loop below 8 elements, 8 accumulators up to 128, halves above) added to the reduction's
+    identity 0.0 (tests/loop/test_twin_parts.py compares it with numpy's)."""
+    return 0.0 + _pairwise(a, start, n)
+
+
+@compiled
+def _pairwise(a, start, n):
+    if n < 8:
+        total = 0.0
+        for i in range(n):
+            total += a[start + i]
+        return total
+    if n <= 128:
+        r0, r1, r2, r3 = a[start], a[start + 1], a[start + 2], a[start + 3]
+        r4, r5, r6, r7 = a[start + 4], a[start + 5], a[start + 6], a[start + 7]
+        i = 8
+        while i < n - n % 8:
+            j = start + i
+            r0 += a[j]
+            r1 += a[j + 1]
+            r2 += a[j + 2]
+            r3 += a[j + 3]
+            r4 += a[j + 4]
+            r5 += a[j + 5]
+            r6 += a[j + 6]
+            r7 += a[j + 7]
+            i += 8
+        total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+        while i < n:
+            total += a[start + i]
+            i += 1
+        return total
+    half = n // 2
+    half -= half % 8
+    return _pairwise(a, start, half) + _pairwise(a, start + half, n - half)
+
+
 def run_python(scenario, h, ticks, reference, kernel, platform, table, rows, state, noise,
                samples, servo_state, wired, gain, dac_step, name) -> None:
     """Ticks 0 .. N of :mod:`stewart_fapc.loop.twin` as a Python loop of the compiled parts
@@ -183,5 +224,5 @@ def _log(row, at, held_at, held_values, force, valve, measured, wired, servo, se
         row[at["valve_flags"]:at["valve_flags"] + 2 * n] = servo_state[4 * n:6 * n]
 
 
-__all__ = ["COMPILED", "LINEAR_STEPS", "dac", "linear_period", "linear_period_python", "run_python",
-           "sensor_sample", "write_outputs"]
+__all__ = ["COMPILED", "LINEAR_STEPS", "dac", "linear_period", "linear_period_python",
+           "pairwise_sum", "run_python", "sensor_sample", "write_outputs"]

@@ -1,4 +1,4 @@
-"""The twin's tick in two compiled calls (:mod:`stewart_fapc.loop.twin`), bit-identical.
+"""The twin's ticks in compiled calls (:mod:`stewart_fapc.loop.twin`), bit-identical.
 
 Per tick k >= 1 the twin calls ``ADVANCE`` (the plant's period from t_{k-1} under
 U_A[k-1], as ``MujocoPlatform._advance``; the
@@ -7,7 +7,11 @@ tick's outputs and the Drake-order plant state of
 the LVDT's sample of tick k (:meth:`~stewart_fapc.loop.sensors.StrokeSensor.measure`);
 the FAN bells' first part from the controller state), then numpy's ``power`` for the
 bells, then ``control`` (the bells' last part, the fused controller's tick, the DAC,
-the log row). Design note §12's order: sample, tick, DAC, log, plant step.
+the log row). Design note §12's order: sample, tick, DAC, log, plant step. ``TICKS`` runs
+a span of ticks as compiled-to-compiled calls of ``control``, ``ADVANCE`` and the
+divergence check (the sum numpy computes, :func:`~stewart_fapc.loop.twin_parts.pairwise_sum`):
+the whole run in one call from Python when the kernel has no FAN, else one call per tick
+with numpy's ``power`` between the calls.
 
 Every operation is the one of the diagram's code, in its order: ``mj_step``,
 ``mju_rotVecQuat`` (the C functions the Python binding calls, as Numba external
@@ -35,13 +39,15 @@ from stewart_fapc.control.laws.tick_kernel_parts import _FAN as _FAN_FLAG
 from stewart_fapc.control.laws.tick_kernel_parts import _OK
 from stewart_fapc.control.laws.tick_kernel_parts import _XH as _XH_FLAG
 from stewart_fapc.loop.simulation import SimulationError
-from stewart_fapc.loop.twin_parts import LINEAR_STEPS, dac, sensor_sample, write_outputs
+from stewart_fapc.loop.twin_parts import (LINEAR_STEPS, dac, pairwise_sum, sensor_sample,
+                                          write_outputs)
 from stewart_fapc.platform.kinematics import NUM_LEGS
 from stewart_fapc.platform.actuators.servo_valve_kernel import compiled
 from stewart_fapc.platform.mujoco_servo import _PERIOD, mj_step
 
 AVAILABLE = mj_step is not None and _PERIOD is not None
 OK = _OK
+DIVERGED = -1  # TICKS' code of a diverged plant period (the kernel's statuses are >= 0)
 # Offsets in the log row (``at``), in this order.
 AT = ("true_stroke", "true_rate", "stroke_acceleration", "plant_state", "measured_stroke",
       "valve_command", "control_force", "held", "spool_position", "chamber_pressures",
@@ -166,10 +172,41 @@ def control(k, config, at, table, state, measured, xd, vd, ad, memberships, scal
     return OK
 
 
+def _ticks(first, stop, last, plant_at, nx, limit, model, data, config, at, valve, table, qpos,
+           qvel, ctrl, slide_q, slide_v, q_perm, v_perm, dt, omega, rate_before, servo_state,
+           servo_out, servo_c, servo_gain, servo_ff, noise, resolution, samples, measured, state,
+           ratios, ranges, centres, widths, memberships, xd, vd, ad, scalars, per_actuator,
+           flags, slots, next_state, force, held, feedforward, estimate, gain, dac_step):
+    """Ticks ``first`` .. ``stop - 1``, each: ``control`` (tick k), then, for k < ``last``,
+    ``ADVANCE`` (plant period k -> row k + 1, the LVDT's sample k + 1, the bells' first part)
+    and the divergence check of row k + 1's plant state (``MujocoPlatform._advance``'s
+    ``abs(np.add.reduce(x)) < mjMAXVAL``, the same sum: ``pairwise_sum``). Returns
+    ``(code, k)``: (``OK``, stop), else the kernel's status and its tick, or ``DIVERGED``
+    and the tick whose period diverged (k + 1)."""
+    for k in range(first, stop):
+        status = control(k, config, at, table, state, measured, xd, vd, ad, memberships,
+                         scalars, per_actuator, flags, slots, next_state, force, held,
+                         feedforward, estimate, gain, dac_step, valve)
+        if status != OK:
+            return status, k
+        if k < last:
+            ADVANCE(k + 1, model, data, config, at, valve, table, qpos, qvel, ctrl, slide_q,
+                    slide_v, q_perm, v_perm, dt, omega, rate_before, servo_state, servo_out,
+                    servo_c, servo_gain, servo_ff, noise, resolution, samples, measured, state,
+                    ratios, ranges, centres, widths, memberships)
+            if not abs(pairwise_sum(table[k + 1], plant_at, nx)) < limit:
+                return DIVERGED, k + 1
+    return OK, stop
+
+
+TICKS = compiled(_ticks) if AVAILABLE else None
+
+
 def run(scenario, h, ticks, reference, kernel, platform, table, rows, state, noise, samples,
         servo_state, wired, gain, dac_step, name) -> None:
-    """Ticks 0 .. N of :mod:`stewart_fapc.loop.twin` in two compiled calls each (module
-    docstring); row 0's plant columns are already in ``table``. ``name``: the run's name for
+    """Ticks 0 .. N of :mod:`stewart_fapc.loop.twin` in one compiled call (``TICKS``), or
+    one per tick with the FAN's bells (module docstring); row 0's plant columns are already
+    in ``table``. ``name``: the run's name for
     errors (:class:`~stewart_fapc.loop.simulation.SimulationError` naming the time)."""
     n, tick = NUM_LEGS, sys.modules[__name__]
     fan, conventional = bool(kernel._flags[_FAN_FLAG]), kernel.conventional
@@ -207,7 +244,6 @@ def run(scenario, h, ticks, reference, kernel, platform, table, rows, state, noi
     buffers = (kernel._scalars, kernel._per_actuator, kernel._flags, kernel._slots, kernel._state,
                kernel._force, kernel._held, kernel._feedforward, kernel._estimate)
     plant_at, nx = rows["plant_state"][0], platform.num_positions + platform.num_velocities
-    limit, reduce, power = mujoco.mjMAXVAL, np.add.reduce, np.power
     if servo is not None:  # row 0's hydraulic signals: the valve at rest (later rows: ADVANCE)
         row = table[0]
         row[at[tick._SPOOL]:at[tick._SPOOL] + n] = servo_state[0:n]
@@ -215,28 +251,33 @@ def run(scenario, h, ticks, reference, kernel, platform, table, rows, state, noi
         row[at[tick._FLAGS]:at[tick._FLAGS] + 2 * n] = servo_state[4 * n:6 * n]
     tick.sense(0, config, at, table, noise, resolution, samples, measured, state, ratios,
                ranges, centres, widths, memberships)
-    for k in range(ticks + 1):
-        if k:
-            tick.ADVANCE(k, model, address, config, at, valve, table, qpos, qvel, ctrl, slide_q,
-                         slide_v, q_perm, v_perm, platform.time_step, omega, rate_before,
-                         servo_state, servo_out, servo_c, servo_gain, servo_ff, noise,
-                         resolution, samples, measured, state, ratios, ranges, centres, widths,
-                         memberships)
-            if not abs(float(reduce(table[k, plant_at:plant_at + nx]))) < limit:
-                raise SimulationError(
-                    f"{name} failed at t = {(k - 1) * h:.4f} s: MujocoPlatform: "
-                    f"MuJoCo diverged (NaN or huge qpos/qvel) in the period from t = "
-                    f"{(k - 1) * h:.6g} s; inputs {valve}")
-        if fan:
+    arguments = (ticks, plant_at, nx, mujoco.mjMAXVAL, model, address, config, at, valve, table,
+                 qpos, qvel, ctrl, slide_q, slide_v, q_perm, v_perm, platform.time_step, omega,
+                 rate_before, servo_state, servo_out, servo_c, servo_gain, servo_ff, noise,
+                 resolution, samples, measured, state, ratios, ranges, centres, widths,
+                 memberships, xd, vd, ad, *buffers, gain, dac_step)
+    if fan:  # numpy's power between a tick's two halves: one compiled call per tick
+        power, code = np.power, OK
+        for k in range(ticks + 1):
             power(memberships, exponent, out=memberships)
-        status = tick.control(k, config, at, table, state, measured, xd, vd, ad, memberships,
-                              *buffers, gain, dac_step, valve)
-        if status != tick.OK:
-            try:
-                kernel._raise(status, measured, xd[k], vd[k], ad[k], k, kernel._feedforward)
-            except ValueError as error:
-                raise SimulationError(f"{name} failed at t = {k * h:.4f} s: "
-                                      f"controller_digital_controller: {error}") from error
+            code, failed = tick.TICKS(k, k + 1, *arguments)
+            if code != OK:
+                break
+    else:  # the whole run in one compiled call
+        code, failed = tick.TICKS(0, ticks + 1, *arguments)
+    k = failed
+    if code == DIVERGED:
+        raise SimulationError(
+            f"{name} failed at t = {(k - 1) * h:.4f} s: MujocoPlatform: "
+            f"MuJoCo diverged (NaN or huge qpos/qvel) in the period from t = "
+            f"{(k - 1) * h:.6g} s; inputs {valve}")
+    if code != OK:
+        try:
+            kernel._raise(code, measured, xd[k], vd[k], ad[k], k, kernel._feedforward)
+        except ValueError as error:
+            raise SimulationError(f"{name} failed at t = {k * h:.4f} s: "
+                                  f"controller_digital_controller: {error}") from error
 
 
-__all__ = ["ADVANCE", "AT", "AVAILABLE", "CONFIG", "OK", "control", "run", "sense"]
+__all__ = ["ADVANCE", "AT", "AVAILABLE", "CONFIG", "DIVERGED", "OK", "TICKS", "control", "run",
+           "sense"]

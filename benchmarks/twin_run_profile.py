@@ -1,0 +1,81 @@
+"""Where a warm twin run of the reproduction spends its time, outside MuJoCo's steps.
+
+For a few runs of the reproduction (``ensemble._task(scenario, False, "all")``: the twin,
+its post-processing, metrics and figures, as ``make reproduce`` runs them; the
+``simulation`` scenario's paper preset, member 2, one variant each), cProfile over
+``--runs`` warm runs (after one run that compiles and checks the reference): ms per run in
+all, in MuJoCo's plant periods (``twin_tick._advance``, the compiled period of the Python
+loop) and in everything else, with the top functions of the rest by cumulative time.
+cProfile's own overhead is in these figures (per Python call), so they overstate the
+Python parts; compare them with each other, not with wall times.
+
+    .venv/bin/python benchmarks/twin_run_profile.py [--runs 12] [--json FILE]
+"""
+
+import argparse
+import cProfile
+import io
+import json
+import pstats
+
+from stewart_fapc.config.loader import load_scenario
+from stewart_fapc.config.variants import variant_scenario
+from stewart_fapc.files import atomic_write_text
+from stewart_fapc.loop.trajectories import reuse_validation
+from stewart_fapc.studies import ensemble
+
+CASES = (("simulation", "paper", "observer-smc", "fapc+rpc"),
+         ("simulation", "paper", "conventional-smc", "none"),
+         ("simulation", "paper", "observer-smc", "tdc"))
+MEMBER = 2
+# The MuJoCo plant periods: what no change of the loop's Python can make cheaper.
+PLANT = ("_advance", "_linear_period", "_run_ticks", "advance")
+
+
+def scenario_of(name, preset, controller, compensator, member=MEMBER):
+    base = load_scenario(name)
+    base.plant.engine = "mujoco"
+    return ensemble.member_scenario(variant_scenario(base, controller, compensator, preset),
+                                    member)
+
+
+def profile(scenario, runs: int, top: int = 12) -> dict:
+    ensemble._task(scenario, False, "all")  # compile, check the reference
+    profiler = cProfile.Profile()
+    profiler.enable()
+    for _ in range(runs):
+        ensemble._task(scenario, False, "all")
+    profiler.disable()
+    stats = pstats.Stats(profiler)
+    plant = sum(value[2] for key, value in stats.stats.items() if key[2] in PLANT)
+    text = io.StringIO()
+    pstats.Stats(profiler, stream=text).sort_stats("cumulative").print_stats(top + 12)
+    return {"runs": runs, "run_ms": 1e3 * stats.total_tt / runs,
+            "plant_ms": 1e3 * plant / runs,
+            "rest_ms": 1e3 * (stats.total_tt - plant) / runs,
+            "top_cumulative": text.getvalue()}
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=12)
+    parser.add_argument("--json", default=None)
+    parser.add_argument("--verbose", action="store_true", help="print the top functions")
+    args = parser.parse_args(argv)
+    report = {"member": MEMBER, "cases": []}
+    with reuse_validation():
+        for case in CASES:
+            row = profile(scenario_of(*case), args.runs)
+            row["case"] = list(case)
+            report["cases"].append(row)
+            print(f"{case}: {row['run_ms']:.1f} ms per run, plant periods {row['plant_ms']:.1f} "
+                  f"ms, the rest {row['rest_ms']:.1f} ms")
+            if args.verbose:
+                print(row["top_cumulative"])
+    if args.json:
+        atomic_write_text(args.json, json.dumps(report, indent=2) + "\n")
+    return report
+
+
+if __name__ == "__main__":
+    main()
