@@ -205,9 +205,8 @@ def finish_run(loop, signals: dict, wall: float, end_time: float,
     reached, s."""
     scenario = loop.scenario
     for name, signal in signals.items():
-        bad = ~np.isfinite(signal.values)
-        if np.any(bad):
-            row, col = np.argwhere(bad)[0]
+        if not np.isfinite(signal.values).all():
+            row, col = np.argwhere(~np.isfinite(signal.values))[0]
             raise SimulationError(f"signal {name!r} component {col + 1} is not finite at "
                                   f"t = {signal.times[row]:.4f} s")
     t = signals["tracking_error"].times

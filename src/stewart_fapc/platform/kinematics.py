@@ -30,6 +30,8 @@ from typing import Protocol
 
 import numpy as np
 
+from stewart_fapc.platform import batched
+
 NUM_LEGS = 6
 # Slack of the stroke checks of IK/FK, m: a pose exactly at a limit survives the
 # round-off of a FK/IK round trip (Newton tolerance 1e-11 m).
@@ -110,10 +112,18 @@ def _as_batch(pose) -> tuple[np.ndarray, bool]:
     return q, single
 
 
-def _leg_vectors(q: np.ndarray, geometry: GeometryLike) -> np.ndarray:
-    b, p = _joints(geometry)
+def _rotated(q: np.ndarray, geometry: GeometryLike) -> tuple[np.ndarray, np.ndarray]:
+    """R (N, 3, 3) of a batch of poses and R p_k (N, 6, 3), the platform joints rotated."""
+    _, p = _joints(geometry)
     R = bryant_rotation(q[:, 3], q[:, 4], q[:, 5])
-    return q[:, None, :3] + np.einsum("nij,kj->nki", R, p) - b[None]
+    return R, batched.rotate_points(R, p)  # np.einsum("nij,kj->nki", R, p), bit for bit
+
+
+def _leg_vectors(q: np.ndarray, geometry: GeometryLike, rotated=None) -> np.ndarray:
+    """Leg vectors l_k = t + R p_k - b_k (N, 6, 3); ``rotated``: :func:`_rotated` of q."""
+    b, _ = _joints(geometry)
+    _, Rp = _rotated(q, geometry) if rotated is None else rotated
+    return q[:, None, :3] + Rp - b[None]
 
 
 def _lengths(q: np.ndarray, geometry: GeometryLike) -> np.ndarray:
@@ -177,10 +187,10 @@ def strokes(pose, geometry: GeometryLike, check: bool = True) -> np.ndarray:
     return inverse_kinematics(pose, geometry, check=check) - home_lengths(geometry)
 
 
-def _jacobian_batch(q: np.ndarray, geometry: GeometryLike) -> np.ndarray:
-    b, p = _joints(geometry)
-    R = bryant_rotation(q[:, 3], q[:, 4], q[:, 5])
-    Rp = np.einsum("nij,kj->nki", R, p)
+def _jacobian_batch(q: np.ndarray, geometry: GeometryLike, rotated=None) -> np.ndarray:
+    """J (N, 6, 6) of a batch of poses; ``rotated``: :func:`_rotated` of q, if known."""
+    b, _ = _joints(geometry)
+    _, Rp = _rotated(q, geometry) if rotated is None else rotated
     l = q[:, None, :3] + Rp - b[None]
     n = l / np.linalg.norm(l, axis=-1, keepdims=True)
     J_omega = np.concatenate([n, np.cross(Rp, n)], axis=-1)  # (N, 6, 6)
@@ -375,12 +385,16 @@ def forward_kinematics_batch(lengths, geometry: GeometryLike, initial_guess=None
     q = (np.tile(home_pose(geometry), (len(L), 1)) if initial_guess is None
          else np.array(initial_guess, dtype=float).reshape(len(L), 6))
     for _ in range(max_iterations):
-        f = _lengths(q, geometry) - L
+        rotated = _rotated(q, geometry)
+        f = np.linalg.norm(_leg_vectors(q, geometry, rotated), axis=-1) - L  # _lengths(q)
         residual = np.max(np.abs(f), axis=1)
         active = residual >= tolerance
         if not np.any(active):
             return q
-        J = _jacobian_batch(q[active], geometry)
+        if np.all(active):  # q[active] is q: its rotations are those of the lengths
+            J = _jacobian_batch(q, geometry, rotated)
+        else:
+            J = _jacobian_batch(q[active], geometry)
         q[active] -= np.linalg.solve(J, f[active][..., None])[..., 0]
     f = _lengths(q, geometry) - L
     residual = np.max(np.abs(f), axis=1)

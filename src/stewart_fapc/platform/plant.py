@@ -38,7 +38,7 @@ from pydrake.systems.framework import BasicVector
 
 from stewart_fapc.config.schema import Scenario, plant_time_step
 from stewart_fapc.config.validation import validate_scenario
-from stewart_fapc.platform import kinematics, sdf
+from stewart_fapc.platform import batched, kinematics, sdf
 from stewart_fapc.platform.kinematics import KinematicsError
 from stewart_fapc.systems import LeafSystem
 
@@ -208,7 +208,7 @@ class StewartPlatform:
         q = np.atleast_2d(q)
         f = self._free_start
         R_WP = self._platform_rotations(q)
-        points = np.einsum("nij,kj->nki", R_WP, self.platform_joint_offsets) + q[:, None, f + 4:f + 7]
+        points = batched.rotate_points(R_WP, self.platform_joint_offsets) + q[:, None, f + 4:f + 7]
         angles = q[:, self._universal_indices]  # (N, 6, 2): t1, t2
         sin, cos = np.sin(angles), np.cos(angles)
         # Rx(t1) Ry(t2) e_z = [sin t2, -sin t1 cos t2, cos t1 cos t2], scaled by the rod length.
@@ -217,7 +217,7 @@ class StewartPlatform:
         axis_F[..., 1] = -sin[..., 0] * cos[..., 1]
         axis_F[..., 2] = cos[..., 0] * cos[..., 1]
         axis_F *= (self.home_lengths + q[:, self.stroke_position_indices])[..., None]
-        difference = self._p_WF + np.einsum("kij,nkj->nki", self._R_WF, axis_F) - points
+        difference = self._p_WF + batched.rotate_rows(self._R_WF, axis_F) - points
         gaps = np.sqrt((difference * difference).sum(axis=-1))
         return gaps[0] if single else gaps
 
