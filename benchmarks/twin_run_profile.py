@@ -28,8 +28,8 @@ CASES = (("simulation", "paper", "observer-smc", "fapc+rpc"),
          ("simulation", "paper", "conventional-smc", "none"),
          ("simulation", "paper", "observer-smc", "tdc"))
 MEMBER = 2
-# The MuJoCo plant periods: what no change of the loop's Python can make cheaper.
-PLANT = ("_advance", "_linear_period", "_run_ticks", "advance")
+# The compiled plant periods (twin_tick._ticks: with the controller's compiled ticks).
+PLANT = ("_advance", "_linear_period", "_ticks", "advance")
 
 
 def scenario_of(name, preset, controller, compensator, member=MEMBER):

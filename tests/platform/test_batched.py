@@ -72,3 +72,24 @@ def test_forward_kinematics_is_the_einsum_versions(monkeypatch):
     monkeypatch.setattr(batched, "FORMULA", False)
     slow = kinematics.forward_kinematics_batch(lengths, geometry, initial_guess=guess)
     assert same_bits(fast, slow)
+
+
+@pytest.mark.parametrize("n", [1, 4, 351, 1001])
+def test_multiply_rows_is_einsum_on_the_jacobians_layout(n):
+    rng = np.random.default_rng(200 + n)
+    for _ in range(20):
+        J = rng.standard_normal((n, 6, 6)) * 10.0 ** rng.integers(-8, 8, (n, 6, 6))
+        J[rng.random(J.shape) < 0.2] = -0.0
+        T = rng.standard_normal((n, 3, 3))
+        T[:, 0, 1] = 0.0
+        assert same_bits(batched.multiply_rows(J[..., 3:], T),
+                         np.einsum("nkj,nji->nki", J[..., 3:], T))
+
+
+def test_the_jacobian_is_the_einsum_versions(monkeypatch):
+    geometry = load_scenario("simulation").geometry
+    rng = np.random.default_rng(5)
+    q = kinematics.home_pose(geometry) + rng.uniform(-0.1, 0.1, (300, 6))
+    fast = kinematics._jacobian_batch(q, geometry)
+    monkeypatch.setattr(batched, "FORMULA", False)
+    assert same_bits(fast, kinematics._jacobian_batch(q, geometry))

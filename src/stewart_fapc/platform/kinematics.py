@@ -196,7 +196,7 @@ def _jacobian_batch(q: np.ndarray, geometry: GeometryLike, rotated=None) -> np.n
     J_omega = np.concatenate([n, np.cross(Rp, n)], axis=-1)  # (N, 6, 6)
     T = angular_velocity_map(q[:, 3], q[:, 4])
     J = J_omega.copy()
-    J[..., 3:] = np.einsum("nkj,nji->nki", J_omega[..., 3:], T)
+    J[..., 3:] = batched.multiply_rows(J_omega[..., 3:], T)  # np.einsum("nkj,nji->nki")
     return J
 
 
