@@ -2,10 +2,13 @@
 
 For a few runs of the reproduction (``ensemble._task(scenario, False, "all")``: the twin,
 its post-processing, metrics and figures, as ``make reproduce`` runs them; the
-``simulation`` scenario's paper preset, member 2, one variant each), cProfile over
+``simulation`` scenario's paper preset, member 2, three variants, and one servo-valve run
+of ``experiment-hydraulic``), cProfile over
 ``--runs`` warm runs (after one run that compiles and checks the reference): ms per run in
-all, in MuJoCo's plant periods (``twin_tick._advance``, the compiled period of the Python
-loop) and in everything else, with the top functions of the rest by cumulative time.
+all, in the compiled calls (MuJoCo's plant periods and the controller's ticks:
+``twin_tick._ticks``, or ``_advance`` and ``control`` in older versions) and in everything
+else (Python and numpy: the post-processing, the set-up, the per-tick dispatch), with the top
+functions by cumulative time.
 cProfile's own overhead is in these figures (per Python call), so they overstate the
 Python parts; compare them with each other, not with wall times.
 
@@ -26,10 +29,13 @@ from stewart_fapc.studies import ensemble
 
 CASES = (("simulation", "paper", "observer-smc", "fapc+rpc"),
          ("simulation", "paper", "conventional-smc", "none"),
-         ("simulation", "paper", "observer-smc", "tdc"))
+         ("simulation", "paper", "observer-smc", "tdc"),
+         ("experiment-hydraulic", "paper", "conventional-smc", "none"))
 MEMBER = 2
-# The compiled plant periods (twin_tick._ticks: with the controller's compiled ticks).
-PLANT = ("_advance", "_linear_period", "_ticks", "advance")
+# The compiled calls: the plant periods (MuJoCo) and the controller's ticks, whether one call
+# per run or per tick (twin_tick._ticks) or two per tick (_advance, control: before issue 19's
+# one-call loop); the rest is Python and numpy.
+COMPILED = ("_advance", "_linear_period", "_ticks", "advance", "control", "sense")
 
 
 def scenario_of(name, preset, controller, compensator, member=MEMBER):
@@ -47,12 +53,12 @@ def profile(scenario, runs: int, top: int = 12) -> dict:
         ensemble._task(scenario, False, "all")
     profiler.disable()
     stats = pstats.Stats(profiler)
-    plant = sum(value[2] for key, value in stats.stats.items() if key[2] in PLANT)
+    compiled = sum(value[2] for key, value in stats.stats.items() if key[2] in COMPILED)
     text = io.StringIO()
     pstats.Stats(profiler, stream=text).sort_stats("cumulative").print_stats(top + 12)
     return {"runs": runs, "run_ms": 1e3 * stats.total_tt / runs,
-            "plant_ms": 1e3 * plant / runs,
-            "rest_ms": 1e3 * (stats.total_tt - plant) / runs,
+            "compiled_ms": 1e3 * compiled / runs,
+            "rest_ms": 1e3 * (stats.total_tt - compiled) / runs,
             "top_cumulative": text.getvalue()}
 
 
@@ -68,8 +74,8 @@ def main(argv=None):
             row = profile(scenario_of(*case), args.runs)
             row["case"] = list(case)
             report["cases"].append(row)
-            print(f"{case}: {row['run_ms']:.1f} ms per run, plant periods {row['plant_ms']:.1f} "
-                  f"ms, the rest {row['rest_ms']:.1f} ms")
+            print(f"{case}: {row['run_ms']:.1f} ms per run, compiled calls "
+                  f"{row['compiled_ms']:.1f} ms, the rest {row['rest_ms']:.1f} ms")
             if args.verbose:
                 print(row["top_cumulative"])
     if args.json:
