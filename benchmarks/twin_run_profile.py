@@ -12,7 +12,9 @@ functions by cumulative time.
 cProfile's own overhead is in these figures (per Python call), so they overstate the
 Python parts; compare them with each other, not with wall times.
 
-    .venv/bin/python benchmarks/twin_run_profile.py [--runs 12] [--json FILE]
+With ``--cpu``, the CPU time of each warm run without the profiler instead (min, median).
+
+    .venv/bin/python benchmarks/twin_run_profile.py [--runs 12] [--cpu] [--json FILE]
 """
 
 import argparse
@@ -20,6 +22,8 @@ import cProfile
 import io
 import json
 import pstats
+import statistics
+import time
 
 from stewart_fapc.config.loader import load_scenario
 from stewart_fapc.config.variants import variant_scenario
@@ -62,15 +66,35 @@ def profile(scenario, runs: int, top: int = 12) -> dict:
             "top_cumulative": text.getvalue()}
 
 
+def cpu(scenario, runs: int) -> dict:
+    """CPU ms of each of ``runs`` warm runs, no profiler: min and median."""
+    ensemble._task(scenario, False, "all")
+    times = []
+    for _ in range(runs):
+        start = time.process_time()
+        ensemble._task(scenario, False, "all")
+        times.append(1e3 * (time.process_time() - start))
+    return {"runs": runs, "cpu_min_ms": min(times), "cpu_median_ms": statistics.median(times)}
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=12)
     parser.add_argument("--json", default=None)
     parser.add_argument("--verbose", action="store_true", help="print the top functions")
+    parser.add_argument("--cpu", action="store_true",
+                        help="CPU time per run without the profiler instead (min, median)")
     args = parser.parse_args(argv)
     report = {"member": MEMBER, "cases": []}
     with reuse_validation():
         for case in CASES:
+            if args.cpu:
+                row = cpu(scenario_of(*case), args.runs)
+                row["case"] = list(case)
+                report["cases"].append(row)
+                print(f"{case}: CPU per run {row['cpu_min_ms']:.1f} ms min, "
+                      f"{row['cpu_median_ms']:.1f} ms median of {args.runs}")
+                continue
             row = profile(scenario_of(*case), args.runs)
             row["case"] = list(case)
             report["cases"].append(row)

@@ -30,10 +30,11 @@ t_k - lead / 2, plant update at t_k), as this loop runs it:
 Tick 0 is the diagram's initialisation (``ClosedLoop.set_initial_state``): the plant at
 rest at the reference's pose (plus ``initial_stroke_offset``), the sensor's tick-0 sample,
 the controller's states from it and its tick 0, the DAC holding U_A[0]. Run k = 0 .. N,
-N h <= duration (the diagram's last publish). No Python runs per MuJoCo step, and per tick
-two compiled calls, numpy's ``power`` of the FAN bells and the divergence check's sum
-(:mod:`stewart_fapc.loop.twin_tick`; where ``mj_step`` cannot be called from compiled code,
-the Python loop of compiled parts of :mod:`stewart_fapc.loop.twin_parts`, the same numbers).
+N h <= duration (the diagram's last publish). No Python runs per MuJoCo step; a run without
+the FAN is one compiled call, a run with it one compiled call per tick and numpy's ``power``
+of the bells between them (:mod:`stewart_fapc.loop.twin_tick`; where ``mj_step`` cannot be
+called from compiled code, the Python loop of compiled parts of
+:mod:`stewart_fapc.loop.twin_parts`, the same numbers).
 
 The MuJoCo plant (with its Drake kinematics plant for the post-processing) is kept per thread
 for the next run of the same plant model (each thread its own: its MjData is scratch). The
@@ -137,7 +138,8 @@ def simulate_twin(scenario: Scenario, duration: float | None = None,
                   loop: str = "compiled") -> SimulationResult:
     """``simulate(scenario, duration)`` without Drake's Simulator (module docstring): the same
     result for a supported scenario, :class:`TwinUnsupported` naming the field otherwise.
-    ``loop``: "compiled" (two compiled calls per tick, :mod:`~stewart_fapc.loop.twin_tick`;
+    ``loop``: "compiled" (one compiled call per run, or per tick with the FAN,
+    :mod:`~stewart_fapc.loop.twin_tick`;
     the Python loop where ``mj_step`` is not reachable from compiled code) or "python" (the
     Python loop of :mod:`~stewart_fapc.loop.twin_parts`; the same numbers)."""
     if loop not in LOOPS:
