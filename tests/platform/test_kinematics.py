@@ -222,3 +222,12 @@ def test_a_pose_at_a_stroke_limit_survives_the_round_trip(geometry):
     kin.jacobian(pose, geometry)
     with pytest.raises(kin.KinematicsError, match="past its upper limit"):
         kin.forward_kinematics(lengths + 1e-6, geometry)
+
+
+def test_home_lengths_are_computed_once_per_geometry_and_returned_as_new_arrays(geometry):
+    first = kin.home_lengths(geometry)
+    assert np.array_equal(first, kin._lengths(kin.home_pose(geometry)[None], geometry)[0])
+    first[:] = 0.0  # the caller's own array
+    assert np.all(kin.home_lengths(geometry) > 0.0)
+    higher = Geometry(**{**geometry.__dict__, "home_height": geometry.home_height + 0.1})
+    assert np.all(kin.home_lengths(higher) > kin.home_lengths(geometry))

@@ -202,6 +202,12 @@ def _ticks(first, stop, last, plant_at, nx, limit, model, data, config, at, valv
 TICKS = compiled(_ticks) if AVAILABLE else None
 
 
+def _read_only(array):
+    view = array.view()
+    view.flags.writeable = False
+    return view
+
+
 def run(scenario, h, ticks, reference, kernel, platform, table, rows, state, noise, samples,
         servo_state, wired, gain, dac_step, name) -> None:
     """Ticks 0 .. N of :mod:`stewart_fapc.loop.twin` in one compiled call (``TICKS``), or
@@ -222,7 +228,7 @@ def run(scenario, h, ticks, reference, kernel, platform, table, rows, state, noi
     memberships = kernel._memberships
     if fan:
         ranges, ratios, centres, widths, exponent, _ = kernel._bell
-        ranges = np.ascontiguousarray(np.broadcast_to(ranges, (2, n)), dtype=float)
+        ranges = np.array(np.broadcast_to(ranges, (2, n)), dtype=float)  # writable, as below
     else:
         ranges, ratios = np.ones((2, n)), np.zeros((2, n))
         centres, widths = np.zeros(memberships.shape), np.ones(memberships.shape)
@@ -233,7 +239,9 @@ def run(scenario, h, ticks, reference, kernel, platform, table, rows, state, noi
         servo_c, servo_gain, servo_ff = np.zeros(1), np.empty(0), np.zeros(n)
     servo_state = np.array(servo_state, dtype=float)
     servo_out, rate_before, omega = np.empty(servo_state.shape[0]), np.empty(n), np.empty(3)
-    xd, vd, ad = reference.rows
+    # Read-only views, as a reproduction's shared tick table is: one compiled signature for
+    # every run (Numba types a read-only array apart), FAN or not, in a test or a study.
+    xd, vd, ad = (_read_only(rows) for rows in reference.rows)
     measured, valve = np.empty(n), np.empty(n)
     state = np.array(state, dtype=float)
     resolution = float(scenario.sensors.stroke_resolution)

@@ -177,9 +177,21 @@ def inverse_kinematics(pose, geometry: GeometryLike, check: bool = True) -> np.n
     return L[0] if single else L
 
 
+_HOME_LENGTHS: dict = {}  # (home height, joints' bytes) -> the home lengths (a few geometries)
+
+
 def home_lengths(geometry: GeometryLike) -> np.ndarray:
-    """Leg lengths at the home pose (m): the mid-stroke lengths."""
-    return _lengths(home_pose(geometry)[None], geometry)[0]
+    """Leg lengths at the home pose (m): the mid-stroke lengths (a new array; computed once
+    per home height and joints, which are all they depend on)."""
+    b, p = _joints(geometry)
+    key = (float(geometry.home_height), b.tobytes(), p.tobytes())
+    lengths = _HOME_LENGTHS.get(key)
+    if lengths is None:
+        lengths = _lengths(home_pose(geometry)[None], geometry)[0]
+        if len(_HOME_LENGTHS) >= 64:
+            _HOME_LENGTHS.clear()
+        _HOME_LENGTHS[key] = lengths
+    return lengths.copy()
 
 
 def strokes(pose, geometry: GeometryLike, check: bool = True) -> np.ndarray:
