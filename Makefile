@@ -9,10 +9,13 @@ OUT    ?= results/reproduce
 
 .PHONY: test reproduce robustness gallery install browser graphviz docs benchmark clean
 
+# The install ends by compiling the reproduction's Numba kernels into their on-disk cache
+# (reproduction.warm_up: about 35 s on an empty cache), so the first `make reproduce` does not.
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e ".[test]"
+	$(PY) -c "from stewart_fapc.studies.reproduction import warm_up; warm_up()"
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -15,7 +15,7 @@ import json
 import pytest
 
 from stewart_fapc.loop import twin
-from stewart_fapc.studies import ensemble, reproduction
+from stewart_fapc.studies import ablation, ensemble, reproduction
 
 ARGUMENTS = dict(duration=1.0, jobs=1, scenarios=("simulation", "experiment-hydraulic"),
                  presets=("paper",), progress=False, cross_check=False)
@@ -100,3 +100,12 @@ def test_extra_calls_share_the_pool_and_follow_the_outputs(jobs):
     assert repr(outputs[0][1]) == repr(alone[0][1])  # (NaN: a 0.2 s run) the task's figures, unchanged by the calls beside it
     with pytest.raises(ZeroDivisionError):
         ensemble.run_tasks([], jobs=jobs, progress=False, extra=[(_divide, (1.0, 0.0))])
+
+
+def test_warm_up_runs_every_variant_of_every_reproduction_scenario(monkeypatch):
+    seen = []
+    run_tasks = ensemble.run_tasks
+    monkeypatch.setattr(ensemble, "run_tasks", lambda tasks, **k: seen.extend(tasks) or run_tasks(tasks, **k))
+    assert reproduction.warm_up(0.02) == len(reproduction.SCENARIOS) * len(ablation.VARIANTS)
+    assert {(s.controller, s.compensator) for s, _ in seen} == set(ablation.VARIANTS)
+    assert all(s.duration == 0.02 and s.plant.engine == "mujoco" for s, _ in seen)
