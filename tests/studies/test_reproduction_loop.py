@@ -106,6 +106,8 @@ def test_warm_up_runs_every_variant_of_every_reproduction_scenario(monkeypatch):
     seen = []
     run_tasks = ensemble.run_tasks
     monkeypatch.setattr(ensemble, "run_tasks", lambda tasks, **k: seen.extend(tasks) or run_tasks(tasks, **k))
-    assert reproduction.warm_up(0.02) == len(reproduction.SCENARIOS) * len(ablation.VARIANTS)
+    assert reproduction.warm_up(0.02) == len(reproduction.SCENARIOS) * len(ablation.VARIANTS) + 1
     assert {(s.controller, s.compensator) for s, _ in seen} == set(ablation.VARIANTS)
-    assert all(s.duration == 0.02 and s.plant.engine == "mujoco" for s, _ in seen)
+    assert all(s.duration == 0.02 for s, _ in seen)
+    engines = [s.plant.engine for s, _ in seen]
+    assert engines.count("drake") == 1 and engines[-1] == "drake"  # the cross-check's diagram

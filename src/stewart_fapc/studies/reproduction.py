@@ -168,14 +168,17 @@ def warm_up(duration: float = 1.2) -> int:
     a ``make reproduce`` on an empty cache against 63.7 s / 124 CPU-s right after): one
     ``duration`` s run of every variant of every reproduction scenario on MuJoCo, through the
     twin where it runs them (as :func:`reproduce`; 1.2 s: past the metrics' settled window's
-    start at 1 s, so no metric of an empty window). ``make install`` calls it. Returns the
-    number of runs."""
+    start at 1 s, so no metric of an empty window), and the cross-check's run on the Drake
+    plant. ``make install`` calls it. Returns the number of runs."""
     tasks = []
     for scenario_name in SCENARIOS:
         base = loader.load_scenario(scenario_name)
         base.duration, base.plant.engine = float(duration), ENGINE
         tasks += [(variant_scenario(base, controller, compensator, "paper"), False)
                   for controller, compensator in ablation.VARIANTS]
+    check = copy.deepcopy(next(s for s, _ in tasks if (s.controller, s.compensator) == CROSS_CHECK))
+    check.plant.engine = "drake"  # the cross-check's diagram: the kernel's own signatures there
+    tasks.append((check, False))
     ensemble.run_tasks(tasks, progress=False, twin=LOOPS[LOOP])
     return len(tasks)
 
