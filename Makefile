@@ -10,7 +10,7 @@ OUT    ?= results/reproduce
 .PHONY: test reproduce robustness gallery install browser graphviz docs benchmark clean
 
 # The install ends by compiling the reproduction's Numba kernels into their on-disk cache
-# (reproduction.warm_up: about 35 s on an empty cache), so the first `make reproduce` does not.
+# (reproduction.warm_up: 35-40 s on an empty cache, 6 s warm), so the first `make reproduce` does not.
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
