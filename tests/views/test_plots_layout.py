@@ -116,7 +116,7 @@ def test_the_workers_write_the_same_files_as_this_process(grouped, tmp_path):
     for folder, jobs in ((serial, 1), (parallel, 2)):  # the figures as the reproduction draws them
         paths = ensemble.run_tasks([], jobs=jobs, progress=False,
                                    extra=reproduction._figure_calls(grouped, folder))
-        assert sorted(p.name for [p] in paths) == sorted(p.name for p in folder.iterdir())
+        assert sorted(p.name for p in paths) == sorted(p.name for p in folder.iterdir())
     names = sorted(p.name for p in serial.iterdir())
     assert len(names) == 12 + 2 and "ablation_experiment-like_default.png" in names
     assert names == sorted(p.name for p in parallel.iterdir())

@@ -95,28 +95,34 @@ class LiveFeedforward(LeafSystem):
                                                             self.xd_ticket()})
 
     def _calc_nominal_force(self, context, output) -> None:
-        q, qd, qdd = (port.Eval(context) for port in self._inputs)
+        output.SetFromVector(self._at_time(context, self._motion_forces))
+
+    def _calc_nominal(self, context, value) -> None:
+        value.set_value(self._at_time(context, self._nominal_and_regressor))
+
+    def _at_time(self, context, function):
+        """``function(context)``, its ValueError re-raised naming this block and the time."""
         try:
-            output.SetFromVector(self._forces(q, qd, qdd))
+            return function(context)
         except ValueError as error:
             raise RuntimeError(f"{self.get_name()} at t = {context.get_time():.6g} s: "
                                f"{error}") from error
 
-    def _calc_nominal(self, context, value) -> None:
+    def _motion_forces(self, context) -> np.ndarray:
+        """u_ff of the nominal model for the motion inputs (6, N)."""
         q, qd, qdd = (port.Eval(context) for port in self._inputs)
-        try:
-            force = self._forces(q, qd, qdd)
-            regressor = legs = None
-            if self.law is not None:
-                regressor = payload_regressor(force, self._heavier_forces(q, qd, qdd),
-                                              self.law.nominal_mass,
-                                              self.law.nominal_mass + REGRESSOR_DELTA)
-                if self.law.acceleration_scale is not None:  # x_d'' per leg, for m_s^2
-                    legs = kinematics.leg_motion(q, qd, qdd, self.geometry, check=False)[2]
-        except ValueError as error:
-            raise RuntimeError(f"{self.get_name()} at t = {context.get_time():.6g} s: "
-                               f"{error}") from error
-        value.set_value((force, regressor, legs))
+        return self._forces(q, qd, qdd)
+
+    def _nominal_and_regressor(self, context) -> tuple:
+        """(u_ff, the payload regressor, x_d'' per leg or None), the payload estimate's inputs."""
+        q, qd, qdd = (port.Eval(context) for port in self._inputs)
+        force = self._forces(q, qd, qdd)
+        regressor = payload_regressor(force, self._heavier_forces(q, qd, qdd),
+                                      self.law.nominal_mass, self.law.nominal_mass + REGRESSOR_DELTA)
+        legs = None
+        if self.law.acceleration_scale is not None:  # x_d'' per leg, for m_s^2
+            legs = kinematics.leg_motion(q, qd, qdd, self.geometry, check=False)[2]
+        return force, regressor, legs
 
     def payload(self, context) -> float:
         """m^ in ``context`` (this system's), kg."""
@@ -124,8 +130,6 @@ class LiveFeedforward(LeafSystem):
 
     def _force(self, context) -> np.ndarray:
         force, regressor, _ = self.eval_cache(self._cache, context)
-        if self.law is None:
-            return force
         return self.law.feedforward(self.payload(context), force, regressor)
 
     def _calc_force(self, context, output) -> None:

@@ -184,8 +184,8 @@ def run_python(scenario, h, ticks, reference, kernel, platform, table, rows, sta
         else:
             servo_state, rate_before = servo.advance(servo_state, valve,
                                                      platform.steps_per_period)
-            write_outputs(data.qpos, data.qvel, *platform.slide_addresses,
-                                     rate_before, platform.time_step, row, s_at, r_at, a_at)
+            write_outputs(data.qpos, data.qvel, *platform.slide_addresses, rate_before,
+                          platform.time_step, row, s_at, r_at, a_at)
         plant = row[plant_at:plant_at + nx]
         state_map.to_plant_state(data.qpos, data.qvel, plant)
         total = float(reduce(plant))

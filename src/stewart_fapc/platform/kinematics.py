@@ -126,9 +126,9 @@ def _leg_vectors(q: np.ndarray, geometry: GeometryLike, rotated=None) -> np.ndar
     return q[:, None, :3] + Rp - b[None]
 
 
-def _lengths(q: np.ndarray, geometry: GeometryLike) -> np.ndarray:
-    """Leg lengths of a batch (N, 6) of poses, unchecked."""
-    return np.linalg.norm(_leg_vectors(q, geometry), axis=-1)
+def _lengths(q: np.ndarray, geometry: GeometryLike, rotated=None) -> np.ndarray:
+    """Leg lengths of a batch (N, 6) of poses, unchecked; ``rotated``: :func:`_rotated` of q."""
+    return np.linalg.norm(_leg_vectors(q, geometry, rotated), axis=-1)
 
 
 def _raise_past_limits(q: np.ndarray, x: np.ndarray, geometry: GeometryLike, single: bool,
@@ -398,7 +398,7 @@ def forward_kinematics_batch(lengths, geometry: GeometryLike, initial_guess=None
          else np.array(initial_guess, dtype=float).reshape(len(L), 6))
     for _ in range(max_iterations):
         rotated = _rotated(q, geometry)
-        f = np.linalg.norm(_leg_vectors(q, geometry, rotated), axis=-1) - L  # _lengths(q)
+        f = _lengths(q, geometry, rotated) - L
         residual = np.max(np.abs(f), axis=1)
         active = residual >= tolerance
         if not np.any(active):

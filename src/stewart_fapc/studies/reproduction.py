@@ -111,7 +111,7 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
     # Stage 2: the rest of the ensemble of each sensitive probed run (with ``settle``: of
     # those that a claim the probes leave unsettled reads, ensemble_plan.unsettled_variants).
     full = _full_ensembles(runs, member_figures, chaotic, settle) if members > 2 else []
-    extra = [(i, m) for i in full for m in range(2, members)]
+    rest = [(i, m) for i in full for m in range(2, members)]  # (run, member) of stage 2
     grouped = {}
     for (scenario_name, preset, scenario), output in zip(runs, nominal):
         grouped.setdefault((scenario_name, preset), {})[
@@ -122,12 +122,12 @@ def reproduce(out_dir, duration: float | None = None, jobs: int = 1, scenarios=S
     if animation is not None:
         proposed = grouped[(runs[0][0], runs[0][1])][("observer-smc", "fapc+rpc")]
         drawing.append((_animation, (proposed, animation)))
-    more = ensemble.run_tasks([(ensemble.member_scenario(runs[i][2], m), False) for i, m in extra],
+    more = ensemble.run_tasks([(ensemble.member_scenario(runs[i][2], m), False) for i, m in rest],
                               jobs=jobs, progress=progress,
                               desc="ensemble and figures" if drawing else "ensemble",
                               twin=LOOPS[loop], extra=drawing)
-    drawn, more = more[len(extra):], more[:len(extra)]
-    for (i, _), output in zip(extra, more):
+    drawn, more = more[len(rest):], more[:len(rest)]
+    for (i, _), output in zip(rest, more):
         member_figures[i].append(output[1])
     rows = [o[0] for o in nominal]
     ensembles = {}
@@ -238,7 +238,7 @@ def _figure_calls(grouped: dict, out: Path) -> list:
     ``out`` (:func:`_render`): the ablation figures first (the longest, ~1 s each against
     ~0.3-0.7 s for a time series), so the workers' last calls are short."""
     series, bars = _figure_specs(grouped)
-    return [(_render, ([spec], out)) for spec in bars + series]
+    return [(_render, (*spec, out)) for spec in bars + series]
 
 
 def _figure_specs(grouped: dict) -> tuple[list, list]:
@@ -275,11 +275,10 @@ def _figure_specs(grouped: dict) -> tuple[list, list]:
     return series, bars
 
 
-def _render(specs: list, out: Path) -> list[Path]:
-    """Draw and write each (name, plots function name, arguments) of ``specs`` as
-    ``out / name.png`` (:func:`stewart_fapc.views.plots.save_figure`)."""
-    return [plots.save_figure(getattr(plots, function)(*arguments), Path(out) / f"{name}.png")
-            for name, function, arguments in specs]
+def _render(name: str, function: str, arguments: tuple, out: Path) -> Path:
+    """Draw ``plots.<function>(*arguments)`` and write it as ``out / name.png``
+    (:func:`stewart_fapc.views.plots.save_figure`)."""
+    return plots.save_figure(getattr(plots, function)(*arguments), Path(out) / f"{name}.png")
 
 
 __all__ = ["reproduce", "warm_up", "SCENARIOS", "PRESETS"]
